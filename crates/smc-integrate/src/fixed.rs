@@ -17,6 +17,34 @@ fn non_finite(t: f64, v: &[f64], source_kind: NonFiniteSource) -> Result<(), Int
     }
 }
 
+/// `out ← y + a k` up to the first non-finite entry of `k`, whose index it returns (`out` is
+/// written before that index only).
+///
+/// The early exit also keeps the loop scalar: vectorised, it loaded `k` in pairs straight after
+/// the right-hand side had stored it one entry at a time, and those loads wait for the stores
+/// (no store-to-load forwarding): RK4 on the 6-state Lorenz loop took 20 % longer although it
+/// executed 8 % fewer instructions.
+#[inline(always)]
+fn axpy_finite(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) -> Option<usize> {
+    for (i, ((o, &yi), &ki)) in out.iter_mut().zip(y).zip(k).enumerate() {
+        if !ki.is_finite() {
+            return Some(i);
+        }
+        *o = yi + a * ki;
+    }
+    None
+}
+
+/// `out ← y + a k` for all entries: the rest of an [`axpy_finite`] that stopped at a
+/// non-finite `k` (a trial stage is not checked; the new state is).
+#[cold]
+#[inline(never)]
+fn axpy_rest(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) {
+    for ((o, &yi), &ki) in out.iter_mut().zip(y).zip(k) {
+        *o = yi + a * ki;
+    }
+}
+
 /// Forward Euler, `y ← y + h F(t, y)`: global error O(h).
 #[derive(Clone, Debug)]
 pub struct Euler {
@@ -143,28 +171,58 @@ impl Stepper for Rk4 {
         }
         let (h, t_new, _) = clip_step(t, self.h, t_end);
         let half = 0.5 * h;
-        sys.rhs(t, y, &mut self.k1);
-        non_finite(t, &self.k1, NonFiniteSource::Derivative)?;
-        for i in 0..self.dim {
-            self.tmp[i] = y[i] + half * self.k1[i];
+        // Slices of the checked length n and zipped loops: no bounds checks. Each loop leaves
+        // at its first non-finite entry (an error for k1 and the new state, a jump to the plain
+        // remainder loop for k2, k3), so the finiteness checks cost one compare per entry and
+        // the loops stay scalar (see `axpy_finite`).
+        let n = self.dim;
+        let y = &mut y[..n];
+        let k1 = &mut self.k1[..n];
+        let k2 = &mut self.k2[..n];
+        let k3 = &mut self.k3[..n];
+        let k4 = &mut self.k4[..n];
+        let tmp = &mut self.tmp[..n];
+        sys.rhs(t, y, k1);
+        if let Some(i) = axpy_finite(tmp, y, half, k1) {
+            return Err(IntegrateError::NonFinite {
+                t,
+                component: i,
+                value: k1[i],
+                source_kind: NonFiniteSource::Derivative,
+            });
         }
-        sys.rhs(t + half, &self.tmp, &mut self.k2);
-        for i in 0..self.dim {
-            self.tmp[i] = y[i] + half * self.k2[i];
+        sys.rhs(t + half, tmp, k2);
+        if let Some(i) = axpy_finite(tmp, y, half, k2) {
+            axpy_rest(&mut tmp[i..], &y[i..], half, &k2[i..]);
         }
-        sys.rhs(t + half, &self.tmp, &mut self.k3);
-        for i in 0..self.dim {
-            self.tmp[i] = y[i] + h * self.k3[i];
+        sys.rhs(t + half, tmp, k3);
+        if let Some(i) = axpy_finite(tmp, y, h, k3) {
+            axpy_rest(&mut tmp[i..], &y[i..], h, &k3[i..]);
         }
-        sys.rhs(t_new, &self.tmp, &mut self.k4);
+        sys.rhs(t_new, tmp, k4);
         self.stats.rhs_evals += 4;
         let w = h / 6.0;
-        for i in 0..self.dim {
-            self.tmp[i] =
-                y[i] + w * (self.k1[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
+        for (i, (((((ti, &yi), &a), &b), &c), &d)) in tmp
+            .iter_mut()
+            .zip(y.iter())
+            .zip(k1.iter())
+            .zip(k2.iter())
+            .zip(k3.iter())
+            .zip(k4.iter())
+            .enumerate()
+        {
+            let v = yi + w * (a + 2.0 * b + 2.0 * c + d);
+            if !v.is_finite() {
+                return Err(IntegrateError::NonFinite {
+                    t: t_new,
+                    component: i,
+                    value: v,
+                    source_kind: NonFiniteSource::State,
+                });
+            }
+            *ti = v;
         }
-        non_finite(t_new, &self.tmp, NonFiniteSource::State)?;
-        y.copy_from_slice(&self.tmp);
+        y.copy_from_slice(tmp);
         self.stats.accepted += 1;
         Ok(t_new)
     }
