@@ -296,6 +296,8 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
     fn eval(&mut self, ctx: &LawContext<T>, s: &[T], w: &[T], r: &mut [T], dw: &mut [T]) {
         debug_assert_eq!(s.len(), self.m);
         let m = s.len();
+        // one length check each for w and dw (m is a constant once inlined with a `Const` m)
+        let (w, dw) = (&w[..m + 1], &mut dw[..m + 1]);
         let kappa = w[m];
         let g = self.k1 + ctx.qb_norm * kappa;
         let (dsigma, dk) = dw.split_at_mut(m);

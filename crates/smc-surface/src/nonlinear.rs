@@ -6,7 +6,7 @@ use nalgebra::Dyn;
 use nalgebra::{
     Const, DefaultAllocator, Dim, Matrix, MatrixView, MatrixViewMut, OMatrix, RawStorage, U1,
 };
-use smc_core::{Real, SlidingSurface};
+use smc_core::{FractionalPower, Real, SlidingSurface};
 
 use crate::util::{
     check_alpha, check_matrix, check_scalar, check_slice, pad, resolve_dims, Radial,
@@ -81,6 +81,8 @@ where
     /// `[Γ 0]`.
     gamma: OMatrix<T, M, N>,
     alpha: T,
+    /// How `‖z1‖^α` is evaluated (square roots for α = k/8, else `powf`).
+    alpha_pow: FractionalPower<T>,
     z1_0_norm: T,
     eps: T,
     /// `ε^(α−1)`, the derivative factor below ε (cached: in the sliding phase ‖z1‖ < ε on
@@ -146,6 +148,7 @@ where
             lambda,
             gamma,
             alpha,
+            alpha_pow: FractionalPower::new(alpha),
             z1_0_norm,
             eps: T::lit(DEFAULT_EPSILON),
             eps_factor: T::lit(DEFAULT_EPSILON).powf(alpha - T::one()),
@@ -180,6 +183,20 @@ where
         self.eps = eps;
         self.eps_factor = eps.powf(self.alpha - T::one());
         Ok(self)
+    }
+
+    /// Evaluates `‖z1‖^α` with the platform's `powf` even when α is a multiple of 1/8 (by
+    /// default such α — the paper's Lorenz α = 3/4 — use chained square roots, see
+    /// [`FractionalPower`]; the two agree to a few ulp). For bit-compatibility with code that
+    /// calls `powf`, and to measure the difference.
+    pub fn with_libm_pow(mut self) -> Self {
+        self.alpha_pow = FractionalPower::libm(self.alpha);
+        self
+    }
+
+    /// How `‖z1‖^α` is evaluated.
+    pub fn alpha_power(&self) -> FractionalPower<T> {
+        self.alpha_pow
     }
 
     /// Selects the exact Jacobian (default) or the paper's factor `α‖z1‖^(α−1) I`.
@@ -255,7 +272,7 @@ where
             acc += self.lin[(i, j)] * z[j];
         }
         if let Some(rad) = Radial::of(&z[..k]) {
-            let ra = rad.norm_pow(self.alpha);
+            let ra = rad.norm_pow(&self.alpha_pow);
             for j in 0..k {
                 acc += self.lambda[(i, j)] * (ra * rad.unit(z[j]));
             }
@@ -282,8 +299,11 @@ where
         let z1 = &z[..k];
         let dz1 = &zdot[..k];
         let rad = Radial::of(z1);
-        // ‖z1‖^α once; the derivative factor f = ‖z1‖^α/‖z1‖ reuses it (one powf per call).
-        let ra = rad.as_ref().map_or(T::zero(), |r| r.norm_pow(self.alpha));
+        // ‖z1‖^α once; the derivative factor f = ‖z1‖^α/‖z1‖ reuses it (one power per call).
+        let ra = match &rad {
+            Some(r) => r.norm_pow(&self.alpha_pow),
+            None => T::zero(),
+        };
         self.add_nonlinear_value(z1, rad.as_ref(), ra, &mut sv);
         let f = self.factor_from(rad.as_ref(), ra);
         match self.form {
@@ -458,7 +478,10 @@ where
         sv.gemv(T::one(), &self.lin, &zv, T::zero());
         let z1 = &z[..self.k_static()];
         let rad = Radial::of(z1);
-        let ra = rad.as_ref().map_or(T::zero(), |r| r.norm_pow(self.alpha));
+        let ra = match &rad {
+            Some(r) => r.norm_pow(&self.alpha_pow),
+            None => T::zero(),
+        };
         self.add_nonlinear_value(z1, rad.as_ref(), ra, &mut sv);
     }
 
@@ -527,6 +550,7 @@ where
             lambda: cp(&self.lambda),
             gamma: cp(&self.gamma),
             alpha: self.alpha,
+            alpha_pow: self.alpha_pow,
             z1_0_norm: self.z1_0_norm,
             eps: self.eps,
             eps_factor: self.eps_factor,

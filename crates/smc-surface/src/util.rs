@@ -3,7 +3,7 @@
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, Matrix, OMatrix, RawStorage};
-use smc_core::Real;
+use smc_core::{FractionalPower, Real};
 
 use crate::SurfaceError;
 
@@ -142,7 +142,7 @@ impl<T: Real> Radial<T> {
     /// controller step): when `‖z1‖` lies well inside the normal range — `|z1_0|` itself for
     /// `n − m = 1`, else the square root of the plain sum of squares when that neither overflows
     /// nor comes near the subnormal range — the split is `scale = ‖z1‖`, `rho = 1` with
-    /// `1/‖z1‖` precomputed, and [`Radial::norm_pow`] needs a single `powf`. Otherwise the
+    /// `1/‖z1‖` precomputed, and [`Radial::norm_pow`] needs a single power evaluation. Otherwise the
     /// max-scaled split below.
     #[inline]
     pub fn of(z1: &[T]) -> Option<Self> {
@@ -205,11 +205,11 @@ impl<T: Real> Radial<T> {
 
     /// `‖z1‖^p` for `p > 0`, without overflow.
     #[inline(always)]
-    pub fn norm_pow(&self, p: T) -> T {
+    pub fn norm_pow(&self, p: &FractionalPower<T>) -> T {
         if self.rho == T::one() {
-            self.scale.powf(p)
+            p.eval(self.scale)
         } else {
-            self.scale.powf(p) * self.rho.powf(p)
+            p.eval(self.scale) * p.eval(self.rho)
         }
     }
 
