@@ -29,6 +29,14 @@ fn rk4_step(c: &mut Criterion) {
                 black_box(y);
             })
         });
+        // the same with `1/√√|z1|` and `√|z1|·√√|z1|` for the powers
+        g.bench_function("lorenz_hand_written_sqrt", |b| {
+            b.iter(|| {
+                let mut y = y0;
+                rk4_baseline_sqrt_step(black_box(0.0), &mut y, 1e-4);
+                black_box(y);
+            })
+        });
     }
     {
         let mut cl = ClosedLoop::new(lorenz::paper_plant(), lorenz_paper()).unwrap();

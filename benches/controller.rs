@@ -52,6 +52,18 @@ fn check_baseline() {
     let (mut u, mut s, mut dw) = ([0.0; 2], [0.0; 2], [0.0; 3]);
     step(&mut c, t, &z, &w, &mut u, &mut s, &mut dw);
     let (ub, sb, dwb) = lorenz_baseline(t, &z, &w);
+    let (uq, sq, dwq) = lorenz_baseline_sqrt(t, &z, &w);
+    for (a, b) in ub
+        .iter()
+        .chain(&sb)
+        .chain(&dwb)
+        .zip(uq.iter().chain(&sq).chain(&dwq))
+    {
+        assert!(
+            (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+            "baseline {a} vs sqrt baseline {b}"
+        );
+    }
     for (a, b) in u
         .iter()
         .chain(&s)
@@ -72,7 +84,26 @@ fn lorenz(c: &mut Criterion) {
     g.bench_function("baseline_hand_written", |b| {
         b.iter(|| black_box(lorenz_baseline(black_box(t), black_box(&z), black_box(&w))))
     });
+    // the same with `1/√√|z1|` for the power, as the library evaluates α = 3/4
+    g.bench_function("baseline_hand_written_sqrt", |b| {
+        b.iter(|| {
+            black_box(lorenz_baseline_sqrt(
+                black_box(t),
+                black_box(&z),
+                black_box(&w),
+            ))
+        })
+    });
     bench_ctl(&mut g, "paper_fixed", lorenz_paper(), t, &z, &w);
+    // the library forced to `powf`, as the first baseline
+    bench_ctl(
+        &mut g,
+        "paper_fixed_libm_pow",
+        lorenz_paper_libm(),
+        t,
+        &z,
+        &w,
+    );
     bench_ctl(
         &mut g,
         "paper_fixed_handmodel",

@@ -6,8 +6,9 @@
 //! cargo bench --bench icount --no-run
 //! valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.out target/release/deps/icount-* lorenz_fixed 100000
 //! ```
-//! Kernels: `baseline`, `lorenz_fixed`, `lorenz_fixed_handmodel`, `lorenz_dyn`, `duffing_fixed`, `duffing_dyn`,
-//! `n12_fixed`, `n12_dyn`, `rk4_lorenz`, `rk4_baseline` (the hand-written closed loop), `none`; and `export_lorenz 0 PATH` (CSV of our Lorenz
+//! Kernels: `baseline`, `baseline_sqrt` (the same with `1/√√|z1|` for the power), `lorenz_fixed`,
+//! `lorenz_fixed_libm` (the library forced to `powf`), `lorenz_fixed_handmodel`, `lorenz_dyn`, `duffing_fixed`, `duffing_dyn`,
+//! `n12_fixed`, `n12_dyn`, `rk4_lorenz`, `rk4_lorenz_libm`, `rk4_baseline` (the hand-written closed loop), `rk4_baseline_sqrt`, `none`; and `export_lorenz 0 PATH` (CSV of our Lorenz
 //! closed loop for `benches/python/`).
 
 mod common;
@@ -57,7 +58,15 @@ fn main() {
             }
             acc
         }
+        "baseline_sqrt" => {
+            let mut acc = 0.0;
+            for _ in 0..iters {
+                acc += lorenz_baseline_sqrt(black_box(lt), black_box(&lz), black_box(&lw)).0[0];
+            }
+            acc
+        }
         "lorenz_fixed" => ctl_loop(lorenz_paper(), iters, lt, &lz, &lw),
+        "lorenz_fixed_libm" => ctl_loop(lorenz_paper_libm(), iters, lt, &lz, &lw),
         "lorenz_fixed_handmodel" => ctl_loop(lorenz_paper_handmodel(), iters, lt, &lz, &lw),
         "lorenz_dyn" => ctl_loop(lorenz_paper_dyn(), iters, lt, &lz, &lw),
         "duffing_fixed" => ctl_loop(duffing_paper(), iters, dt, &dz, &dw),
@@ -75,6 +84,27 @@ fn main() {
                 cl.project(&mut y);
             }
             y[0]
+        }
+        "rk4_lorenz_libm" => {
+            let mut cl = ClosedLoop::new(lorenz::paper_plant(), lorenz_paper_libm()).unwrap();
+            let mut y = vec![0.0; cl.ode_dim()];
+            cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
+            let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
+            let mut t = 0.0;
+            for _ in 0..iters {
+                t = rk.step(&mut cl, t, &mut y, f64::INFINITY).unwrap();
+                cl.project(&mut y);
+            }
+            y[0]
+        }
+        "rk4_baseline_sqrt" => {
+            let mut yb = [2.0, 4.0, -5.0, 0.0, 0.0, 1.0];
+            let mut t = 0.0;
+            for _ in 0..iters {
+                rk4_baseline_sqrt_step(black_box(t), &mut yb, 1e-4);
+                t += 1e-4;
+            }
+            yb[0]
         }
         "rk4_baseline" => {
             // The hand-written closed loop; first check one step against the library's.

@@ -82,6 +82,17 @@ pub fn lorenz_paper() -> LorenzCtl<PaperAsta<f64>> {
     lorenz_with(PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap())
 }
 
+/// [`lorenz_paper`] with `‖z1‖^α` by `powf` (`NonlinearSurface::with_libm_pow`) instead of
+/// square roots: the library on the same algorithmic terms as [`lorenz_baseline`].
+pub fn lorenz_paper_libm() -> LorenzCtl<PaperAsta<f64>> {
+    SlidingModeController::new(
+        lorenz_surface().with_libm_pow(),
+        lorenz::paper_model(),
+        PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap(),
+    )
+    .unwrap()
+}
+
 /// The paper's Lorenz controller (runtime size).
 pub fn lorenz_paper_dyn() -> LorenzCtlDyn<PaperAsta<f64>> {
     lorenz_dyn_with(PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap())
@@ -240,7 +251,35 @@ pub fn step<C: Controller<f64>>(
 /// Λ = [0.1; 1], Γ = [0.02; 0.2], α = 0.75, `‖z1(0)‖ = 2`; `k1 = 2.1, k2 = 0.2, k3 = 10,
 /// δ = 0.15`; `QB* = I` so `u = −(ṡ_drift + r)` and `‖QB*‖ = 1`.
 #[inline(never)]
-pub fn lorenz_baseline(_t: f64, z: &[f64; 3], w: &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]) {
+pub fn lorenz_baseline(t: f64, z: &[f64; 3], w: &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]) {
+    lorenz_baseline_body(t, z, w, |r| r.powf(-0.25), |r| r.powf(0.75))
+}
+
+/// [`lorenz_baseline`] with `|z1|^(α−1) = |z1|^(−1/4)` written as `1/√√|z1|` and `|z1|^α` as
+/// `√|z1| √√|z1|` instead of `powf`: the hand-written counterpart of the library's square-root evaluation of dyadic
+/// exponents (`smc_core::FractionalPower`), so that the abstraction cost can also be compared on
+/// equal algorithmic terms.
+#[inline(never)]
+pub fn lorenz_baseline_sqrt(t: f64, z: &[f64; 3], w: &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]) {
+    lorenz_baseline_body(
+        t,
+        z,
+        w,
+        |r| 1.0 / r.sqrt().sqrt(),
+        |r| r.sqrt() * r.sqrt().sqrt(),
+    )
+}
+
+/// The body of the two baselines; `pow_am1(r) = r^(α−1)` for `r = |z1| > ε`, `pow_a(r) = r^α`
+/// for `0 < r ≤ ε`.
+#[inline(always)]
+fn lorenz_baseline_body(
+    _t: f64,
+    z: &[f64; 3],
+    w: &[f64; 3],
+    pow_am1: impl Fn(f64) -> f64,
+    pow_a: impl Fn(f64) -> f64,
+) -> ([f64; 2], [f64; 2], [f64; 3]) {
     const A: f64 = 8.0;
     const B: f64 = 60.0;
     const C: f64 = 10.0 / 3.0;
@@ -256,10 +295,10 @@ pub fn lorenz_baseline(_t: f64, z: &[f64; 3], w: &[f64; 3]) -> ([f64; 2], [f64; 
     let r = z1.abs();
     // one powf on the common path: p = |z1|^(α−1) (regularised below ε), ψ = |z1|^α sgn z1
     let (p, psi) = if r > EPS {
-        let p = r.powf(ALPHA - 1.0);
+        let p = pow_am1(r);
         (p, p * z1)
     } else if r > 0.0 {
-        (EPS.powf(ALPHA - 1.0), r.powf(ALPHA) * z1.signum())
+        (EPS.powf(ALPHA - 1.0), pow_a(r) * z1.signum())
     } else {
         (EPS.powf(ALPHA - 1.0), 0.0)
     };
@@ -337,8 +376,14 @@ pub fn lorenz_paper_handmodel() -> SlidingModeController<
 /// write for this loop (libm `pow`, `sin`, `cos` and three `sqrt` per call).
 #[inline(always)]
 pub fn lorenz_loop_rhs_baseline(t: f64, y: &[f64; 6]) -> [f64; 6] {
+    lorenz_loop_rhs_with(t, y, lorenz_baseline)
+}
+
+/// [`lorenz_loop_rhs_baseline`] with the controller `law` (one of the two baselines).
+#[inline(always)]
+fn lorenz_loop_rhs_with(t: f64, y: &[f64; 6], law: BaselineLaw) -> [f64; 6] {
     let (z1, z2, z3) = (y[0], y[1], y[2]);
-    let (u, s, dw) = lorenz_baseline(t, &[z1, z2, z3], &[y[3], y[4], y[5]]);
+    let (u, s, dw) = law(t, &[z1, z2, z3], &[y[3], y[4], y[5]]);
     let k = (s[0] * s[0] + s[1] * s[1]).sqrt().sqrt(); // ‖s‖^½
     let s2t = (2.0 * t).sin();
     let h = 0.5 * z1 * z1;
@@ -359,11 +404,25 @@ pub fn lorenz_loop_rhs_baseline(t: f64, y: &[f64; 6]) -> [f64; 6] {
 /// One classical RK4 step of [`lorenz_loop_rhs_baseline`] over a stack array (4 RHS).
 #[inline(never)]
 pub fn rk4_baseline_step(t: f64, y: &mut [f64; 6], h: f64) {
+    rk4_baseline_step_with(t, y, h, lorenz_baseline)
+}
+
+/// [`rk4_baseline_step`] over [`lorenz_baseline_sqrt`] (`1/√√|z1|` instead of `powf`).
+#[inline(never)]
+pub fn rk4_baseline_sqrt_step(t: f64, y: &mut [f64; 6], h: f64) {
+    rk4_baseline_step_with(t, y, h, lorenz_baseline_sqrt)
+}
+
+/// One of the two hand-written Lorenz laws.
+type BaselineLaw = fn(f64, &[f64; 3], &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]);
+
+#[inline(always)]
+fn rk4_baseline_step_with(t: f64, y: &mut [f64; 6], h: f64, law: BaselineLaw) {
     let add = |y: &[f64; 6], k: &[f64; 6], c: f64| core::array::from_fn(|i| y[i] + c * k[i]);
-    let k1 = lorenz_loop_rhs_baseline(t, y);
-    let k2 = lorenz_loop_rhs_baseline(t + 0.5 * h, &add(y, &k1, 0.5 * h));
-    let k3 = lorenz_loop_rhs_baseline(t + 0.5 * h, &add(y, &k2, 0.5 * h));
-    let k4 = lorenz_loop_rhs_baseline(t + h, &add(y, &k3, h));
+    let k1 = lorenz_loop_rhs_with(t, y, law);
+    let k2 = lorenz_loop_rhs_with(t + 0.5 * h, &add(y, &k1, 0.5 * h), law);
+    let k3 = lorenz_loop_rhs_with(t + 0.5 * h, &add(y, &k2, 0.5 * h), law);
+    let k4 = lorenz_loop_rhs_with(t + h, &add(y, &k3, h), law);
     let w = h / 6.0;
     for i in 0..6 {
         y[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
