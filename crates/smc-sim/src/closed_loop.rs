@@ -300,6 +300,10 @@ impl<P: Plant<f64>, C: Controller<f64>> OdeSystem for ClosedLoop<P, C> {
 }
 
 /// Index and value of the first non-finite entry.
+///
+/// `#[inline]`: called once per right-hand side from [`ClosedLoop`]'s `rhs`, which is
+/// instantiated in the caller's crate; without it that is a cross-crate call per RK stage.
+#[inline]
 pub(crate) fn first_non_finite(v: &[f64]) -> Option<(usize, f64)> {
     v.iter().position(|x| !x.is_finite()).map(|i| (i, v[i]))
 }
