@@ -18,10 +18,7 @@ pub(crate) fn surface_norm_pow<T: Real>(s: &[T], p: T) -> T {
     if p == T::zero() {
         return T::one();
     }
-    let mut ss = T::zero();
-    for &x in s {
-        ss += x * x;
-    }
+    let ss = sum_sq(s);
     let big = T::max_value().unwrap_or_else(|| T::lit(f64::MAX)) * T::default_epsilon();
     let r = if ss.is_finite() && ss * big >= T::one() {
         ss.sqrt()
@@ -36,6 +33,26 @@ pub(crate) fn surface_norm_pow<T: Real>(s: &[T], p: T) -> T {
         r
     } else {
         r.powf(p)
+    }
+}
+
+/// `Σ sᵢ²`, added left to right from 0 as in a plain loop; a sliding variable has m ≤ 3 entries
+/// in most systems, which get straight-line code (the loop's unrolled set-up was a third of the
+/// non-libm cost of the Lorenz uncertainty). Same value bit for bit (`0 + x² = x²`).
+#[inline]
+fn sum_sq<T: Real>(s: &[T]) -> T {
+    match *s {
+        [] => T::zero(),
+        [a] => a * a,
+        [a, b] => a * a + b * b,
+        [a, b, c] => a * a + b * b + c * c,
+        _ => {
+            let mut ss = T::zero();
+            for &x in s {
+                ss += x * x;
+            }
+            ss
+        }
     }
 }
 
@@ -192,6 +209,19 @@ mod tests {
         assert_eq!(surface_norm_pow(&[0.0, 0.0], 0.5), 0.0);
         assert_eq!(surface_norm_pow(&[0.0, 0.0], 0.0), 1.0);
         assert_eq!(surface_norm_pow::<f64>(&[], 0.5), 0.0);
+    }
+
+    #[test]
+    fn sum_sq_straight_line_cases_equal_the_loop_bit_for_bit() {
+        let v = [0.3f64, -1.7, 2.2, 1e-170, -3.3e150];
+        for len in 0..=v.len() {
+            let s = &v[..len];
+            let mut want = 0.0f64;
+            for &x in s {
+                want += x * x;
+            }
+            assert_eq!(super::sum_sq(s).to_bits(), want.to_bits(), "len {len}");
+        }
     }
 
     #[test]
