@@ -3,9 +3,7 @@
 use nalgebra::allocator::Allocator;
 #[cfg(feature = "std")]
 use nalgebra::Dyn;
-use nalgebra::{
-    Const, DefaultAllocator, Dim, Matrix, MatrixView, MatrixViewMut, OMatrix, RawStorage, U1,
-};
+use nalgebra::{Const, DefaultAllocator, Dim, Matrix, MatrixViewMut, OMatrix, RawStorage};
 use smc_core::{FractionalPower, Real, SlidingSurface};
 
 use crate::util::{
@@ -290,12 +288,9 @@ where
     #[inline(always)]
     fn value_and_rate_body(&self, z: &[T], zdot: &[T], s: &mut [T], sdot: &mut [T]) {
         let k = self.k_static();
-        let zv = MatrixView::<T, N, U1>::from_slice_generic(z, self.n, U1);
-        let dzv = MatrixView::<T, N, U1>::from_slice_generic(zdot, self.n, U1);
-        let mut sv = MatrixViewMut::<T, M, U1>::from_slice_generic(s, self.m, U1);
-        let mut dsv = MatrixViewMut::<T, M, U1>::from_slice_generic(sdot, self.m, U1);
-        sv.gemv(T::one(), &self.lin, &zv, T::zero());
-        dsv.gemv(T::one(), &self.lin, &dzv, T::zero());
+        let m = self.m.value();
+        let (s, sdot) = (&mut s[..m], &mut sdot[..m]);
+        self.linear_terms(z, Some(zdot), s, Some(&mut *sdot));
         let z1 = &z[..k];
         let dz1 = &zdot[..k];
         let rad = Radial::of(z1);
@@ -304,7 +299,7 @@ where
             Some(r) => r.norm_pow(&self.alpha_pow),
             None => T::zero(),
         };
-        self.add_nonlinear_value(z1, rad.as_ref(), ra, &mut sv);
+        self.add_nonlinear_value(z1, rad.as_ref(), ra, s);
         let f = self.factor_from(rad.as_ref(), ra);
         match self.form {
             JacobianForm::Exact => {
@@ -323,7 +318,7 @@ where
                     };
                     let w = f * (dz1[j] + am1 * uj * proj);
                     if w != T::zero() {
-                        dsv.axpy(w, &self.lambda.column(j), T::one());
+                        self.add_lambda_column(j, w, sdot);
                     }
                 }
             }
@@ -332,10 +327,57 @@ where
                 for j in 0..k {
                     let w = af * dz1[j];
                     if w != T::zero() {
-                        dsv.axpy(w, &self.lambda.column(j), T::one());
+                        self.add_lambda_column(j, w, sdot);
                     }
                 }
             }
+        }
+    }
+
+    /// `s = [Υ + ‖z1(0)‖Γ  I] z` and, when asked, `ṡ = [Υ + ‖z1(0)‖Γ  I] ż` in one pass over the
+    /// column-major storage: the same products and additions in the same order as nalgebra's
+    /// `gemv` with β = 0 (bit-identical, tested), without its per-call set-up.
+    #[inline(always)]
+    fn linear_terms(&self, z: &[T], zdot: Option<&[T]>, s: &mut [T], sdot: Option<&mut [T]>) {
+        let (n, m) = (self.n.value(), self.m.value());
+        let lin = &self.lin.as_slice()[..m * n];
+        let (z, s) = (&z[..n], &mut s[..m]);
+        // row by row, accumulating in registers (one store per output; a column-wise
+        // read-modify-write of s measured slower for runtime sizes), over j = 0..n in order
+        match (zdot, sdot) {
+            (Some(zdot), Some(sdot)) => {
+                let (zdot, sdot) = (&zdot[..n], &mut sdot[..m]);
+                for i in 0..m {
+                    let mut a = lin[i] * z[0];
+                    let mut b = lin[i] * zdot[0];
+                    for j in 1..n {
+                        let c = lin[j * m + i];
+                        a += c * z[j];
+                        b += c * zdot[j];
+                    }
+                    s[i] = a;
+                    sdot[i] = b;
+                }
+            }
+            _ => {
+                for i in 0..m {
+                    let mut a = lin[i] * z[0];
+                    for j in 1..n {
+                        a += lin[j * m + i] * z[j];
+                    }
+                    s[i] = a;
+                }
+            }
+        }
+    }
+
+    /// `y += w · Λ_{:,j}` (as nalgebra's `axpy`: `w·Λ_ij + y_i`).
+    #[inline(always)]
+    fn add_lambda_column(&self, j: usize, w: T, y: &mut [T]) {
+        let m = self.m.value();
+        let col = &self.lambda.as_slice()[j * m..(j + 1) * m];
+        for (yi, &l) in y[..m].iter_mut().zip(col) {
+            *yi += w * l;
         }
     }
 
@@ -378,18 +420,12 @@ where
 
     /// Adds `Λ ‖z1‖^α ẑ` to `s` (`ra = ‖z1‖^α`).
     #[inline(always)]
-    fn add_nonlinear_value(
-        &self,
-        z1: &[T],
-        rad: Option<&Radial<T>>,
-        ra: T,
-        s: &mut MatrixViewMut<'_, T, M, U1>,
-    ) {
+    fn add_nonlinear_value(&self, z1: &[T], rad: Option<&Radial<T>>, ra: T, s: &mut [T]) {
         if let Some(rad) = rad {
             for (j, &x) in z1.iter().enumerate() {
                 let c = ra * rad.unit(x);
                 if c != T::zero() {
-                    s.axpy(c, &self.lambda.column(j), T::one());
+                    self.add_lambda_column(j, c, s);
                 }
             }
         }
@@ -473,16 +509,15 @@ where
 
     /// `s` of eq. (10). Panics if `z.len() != n` or `s.len() != m`.
     fn value(&self, z: &[T], s: &mut [T]) {
-        let zv = MatrixView::<T, N, U1>::from_slice_generic(z, self.n, U1);
-        let mut sv = MatrixViewMut::<T, M, U1>::from_slice_generic(s, self.m, U1);
-        sv.gemv(T::one(), &self.lin, &zv, T::zero());
+        let s = &mut s[..self.m.value()];
+        self.linear_terms(z, None, s, None);
         let z1 = &z[..self.k_static()];
         let rad = Radial::of(z1);
         let ra = match &rad {
             Some(r) => r.norm_pow(&self.alpha_pow),
             None => T::zero(),
         };
-        self.add_nonlinear_value(z1, rad.as_ref(), ra, &mut sv);
+        self.add_nonlinear_value(z1, rad.as_ref(), ra, s);
     }
 
     /// `s` and `ṡ = (∂s/∂z) ż = [Υ + ‖z1(0)‖Γ  I] ż + Λ (∂ψ/∂z1) ż1` with

@@ -87,3 +87,41 @@ proptest! {
         prop_assert_eq!(v2, s2);
     }
 }
+
+proptest! {
+    /// The fused column loop of the linear terms performs nalgebra's `gemv` arithmetic: with
+    /// Λ = 0, `s` and `ṡ` equal `(Q + ‖z1(0)‖Γ) z` and `(Q + ‖z1(0)‖Γ) ż` formed by nalgebra, bit
+    /// for bit, in fixed and runtime sizes.
+    #[test]
+    fn linear_terms_equal_nalgebra_products(
+        ups in prop::array::uniform8(-5.0f64..5.0),
+        gam in prop::array::uniform8(-5.0f64..5.0),
+        c in 0.0f64..3.0,
+        z in prop::array::uniform6(-10.0f64..10.0),
+        zd in prop::array::uniform6(-100.0f64..100.0),
+    ) {
+        // n = 6, m = 2 (so n − m = 4)
+        let u = SMatrix::<f64, 2, 4>::from_column_slice(&ups);
+        let g = SMatrix::<f64, 2, 4>::from_column_slice(&gam);
+        let zero = SMatrix::<f64, 2, 4>::zeros();
+        let sf = NonlinearSurface::<f64, Const<6>, Const<2>>::new(
+            &u, &zero, &g, 0.75, InitialState::Z1Norm(c),
+        ).unwrap();
+        let lin = sf.q() + sf.gamma_padded() * c;
+        let zv = nalgebra::SVector::<f64, 6>::from_column_slice(&z);
+        let dzv = nalgebra::SVector::<f64, 6>::from_column_slice(&zd);
+        let (want_s, want_d) = (lin * zv, lin * dzv);
+        let (mut s, mut d) = ([0.0; 2], [0.0; 2]);
+        sf.value_and_rate(&z, &zd, &mut s, &mut d);
+        prop_assert_eq!(&s[..], want_s.as_slice());
+        prop_assert_eq!(&d[..], want_d.as_slice());
+        let mut v = [0.0; 2];
+        sf.value(&z, &mut v);
+        prop_assert_eq!(&v[..], want_s.as_slice());
+        let dy = sf.to_dyn();
+        let (mut s2, mut d2) = ([0.0; 2], [0.0; 2]);
+        dy.value_and_rate(&z, &zd, &mut s2, &mut d2);
+        prop_assert_eq!(s2, s);
+        prop_assert_eq!(d2, d);
+    }
+}
