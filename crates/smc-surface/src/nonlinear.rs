@@ -32,6 +32,15 @@ pub enum JacobianForm {
     Paper,
 }
 
+/// `(n, m, n − m)` of a surface evaluation (compile-time constants in the size-specialised
+/// copies of the hot path).
+#[derive(Clone, Copy, Debug)]
+struct Sizes {
+    n: usize,
+    m: usize,
+    k: usize,
+}
+
 /// How the fixed `‖z1(0)‖` of eq. (9) is supplied at construction.
 #[derive(Clone, Copy, Debug)]
 pub enum InitialState<'a, T> {
@@ -278,19 +287,56 @@ where
         acc
     }
 
-    /// The out-of-line copy of [`Self::value_and_rate_body`] (runtime or large sizes).
+    /// The out-of-line copy of [`Self::value_and_rate_body`] (runtime or large sizes). Runtime
+    /// sizes with n ≤ 4 are dispatched to copies of the body with compile-time sizes (loops
+    /// unrolled, bounds checks folded; the same operations in the same order), as the
+    /// controller does for the reaching law.
     #[inline(never)]
     fn value_and_rate_outlined(&self, z: &[T], zdot: &[T], s: &mut [T], sdot: &mut [T]) {
-        self.value_and_rate_body(z, zdot, s, sdot)
+        let sz = self.sizes();
+        macro_rules! sized {
+            ($n:literal, $m:literal) => {
+                self.value_and_rate_body(
+                    Sizes {
+                        n: $n,
+                        m: $m,
+                        k: $n - $m,
+                    },
+                    z,
+                    zdot,
+                    s,
+                    sdot,
+                )
+            };
+        }
+        match (sz.n, sz.m) {
+            (2, 1) => sized!(2, 1),
+            (3, 1) => sized!(3, 1),
+            (3, 2) => sized!(3, 2),
+            (4, 1) => sized!(4, 1),
+            (4, 2) => sized!(4, 2),
+            (4, 3) => sized!(4, 3),
+            _ => self.value_and_rate_body(sz, z, zdot, s, sdot),
+        }
     }
 
-    /// [`SlidingSurface::value_and_rate`] (see there).
+    /// `(n, m, n − m)`: compile-time constants when `N` and `M` are `Const`.
     #[inline(always)]
-    fn value_and_rate_body(&self, z: &[T], zdot: &[T], s: &mut [T], sdot: &mut [T]) {
-        let k = self.k_static();
-        let m = self.m.value();
+    fn sizes(&self) -> Sizes {
+        Sizes {
+            n: self.n.value(),
+            m: self.m.value(),
+            k: self.k_static(),
+        }
+    }
+
+    /// [`SlidingSurface::value_and_rate`] (see there), for the sizes `sz` (equal to
+    /// [`Self::sizes`]).
+    #[inline(always)]
+    fn value_and_rate_body(&self, sz: Sizes, z: &[T], zdot: &[T], s: &mut [T], sdot: &mut [T]) {
+        let (k, m) = (sz.k, sz.m);
         let (s, sdot) = (&mut s[..m], &mut sdot[..m]);
-        self.linear_terms(z, Some(zdot), s, Some(&mut *sdot));
+        self.linear_terms(sz, z, Some(zdot), s, Some(&mut *sdot));
         let z1 = &z[..k];
         let dz1 = &zdot[..k];
         let rad = Radial::of(z1);
@@ -299,7 +345,7 @@ where
             Some(r) => r.norm_pow(&self.alpha_pow),
             None => T::zero(),
         };
-        self.add_nonlinear_value(z1, rad.as_ref(), ra, s);
+        self.add_nonlinear_value(m, z1, rad.as_ref(), ra, s);
         let f = self.factor_from(rad.as_ref(), ra);
         match self.form {
             JacobianForm::Exact => {
@@ -318,7 +364,7 @@ where
                     };
                     let w = f * (dz1[j] + am1 * uj * proj);
                     if w != T::zero() {
-                        self.add_lambda_column(j, w, sdot);
+                        self.add_lambda_column(m, j, w, sdot);
                     }
                 }
             }
@@ -327,7 +373,7 @@ where
                 for j in 0..k {
                     let w = af * dz1[j];
                     if w != T::zero() {
-                        self.add_lambda_column(j, w, sdot);
+                        self.add_lambda_column(m, j, w, sdot);
                     }
                 }
             }
@@ -338,8 +384,15 @@ where
     /// column-major storage: the same products and additions in the same order as nalgebra's
     /// `gemv` with β = 0 (bit-identical, tested), without its per-call set-up.
     #[inline(always)]
-    fn linear_terms(&self, z: &[T], zdot: Option<&[T]>, s: &mut [T], sdot: Option<&mut [T]>) {
-        let (n, m) = (self.n.value(), self.m.value());
+    fn linear_terms(
+        &self,
+        sz: Sizes,
+        z: &[T],
+        zdot: Option<&[T]>,
+        s: &mut [T],
+        sdot: Option<&mut [T]>,
+    ) {
+        let (n, m) = (sz.n, sz.m);
         let lin = &self.lin.as_slice()[..m * n];
         let (z, s) = (&z[..n], &mut s[..m]);
         // row by row, accumulating in registers (one store per output; a column-wise
@@ -373,8 +426,7 @@ where
 
     /// `y += w · Λ_{:,j}` (as nalgebra's `axpy`: `w·Λ_ij + y_i`).
     #[inline(always)]
-    fn add_lambda_column(&self, j: usize, w: T, y: &mut [T]) {
-        let m = self.m.value();
+    fn add_lambda_column(&self, m: usize, j: usize, w: T, y: &mut [T]) {
         let col = &self.lambda.as_slice()[j * m..(j + 1) * m];
         for (yi, &l) in y[..m].iter_mut().zip(col) {
             *yi += w * l;
@@ -420,12 +472,12 @@ where
 
     /// Adds `Λ ‖z1‖^α ẑ` to `s` (`ra = ‖z1‖^α`).
     #[inline(always)]
-    fn add_nonlinear_value(&self, z1: &[T], rad: Option<&Radial<T>>, ra: T, s: &mut [T]) {
+    fn add_nonlinear_value(&self, m: usize, z1: &[T], rad: Option<&Radial<T>>, ra: T, s: &mut [T]) {
         if let Some(rad) = rad {
             for (j, &x) in z1.iter().enumerate() {
                 let c = ra * rad.unit(x);
                 if c != T::zero() {
-                    self.add_lambda_column(j, c, s);
+                    self.add_lambda_column(m, j, c, s);
                 }
             }
         }
@@ -509,15 +561,16 @@ where
 
     /// `s` of eq. (10). Panics if `z.len() != n` or `s.len() != m`.
     fn value(&self, z: &[T], s: &mut [T]) {
-        let s = &mut s[..self.m.value()];
-        self.linear_terms(z, None, s, None);
-        let z1 = &z[..self.k_static()];
+        let sz = self.sizes();
+        let s = &mut s[..sz.m];
+        self.linear_terms(sz, z, None, s, None);
+        let z1 = &z[..sz.k];
         let rad = Radial::of(z1);
         let ra = match &rad {
             Some(r) => r.norm_pow(&self.alpha_pow),
             None => T::zero(),
         };
-        self.add_nonlinear_value(z1, rad.as_ref(), ra, s);
+        self.add_nonlinear_value(sz.m, z1, rad.as_ref(), ra, s);
     }
 
     /// `s` and `ṡ = (∂s/∂z) ż = [Υ + ‖z1(0)‖Γ  I] ż + Λ (∂ψ/∂z1) ż1` with
@@ -531,7 +584,7 @@ where
     fn value_and_rate(&self, z: &[T], zdot: &[T], s: &mut [T], sdot: &mut [T]) {
         let small_fixed = N::try_to_usize().is_some_and(|n| n <= 8) && M::try_to_usize().is_some();
         if small_fixed {
-            self.value_and_rate_body(z, zdot, s, sdot)
+            self.value_and_rate_body(self.sizes(), z, zdot, s, sdot)
         } else {
             self.value_and_rate_outlined(z, zdot, s, sdot)
         }
