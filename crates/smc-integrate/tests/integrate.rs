@@ -569,3 +569,80 @@ proptest! {
         prop_assert!((y[0] - exact).abs() < 1e-10 * (1.0 + exact.abs()));
     }
 }
+
+/// Which of RK4's four stage times `t` is, for a step of size `h` from `t0`.
+fn rk4_stage(t: f64, t0: f64, h: f64) -> usize {
+    if t == t0 {
+        1
+    } else if t == t0 + 0.5 * h {
+        2 // (stages 2 and 3 share this time; the test systems tell them apart by y)
+    } else {
+        4
+    }
+}
+
+#[test]
+fn rk4_non_finite_stages_report_the_first_bad_component() {
+    let (t0, h) = (0.25, 0.125);
+    // k1 non-finite in component 2 only: a derivative fault at t0 naming component 2 (not 0).
+    let mut sys = FnSystem::new(4, |_t: f64, _y: &[f64], dy: &mut [f64]| {
+        dy.copy_from_slice(&[1.0, 2.0, f64::NEG_INFINITY, f64::NAN]);
+    });
+    let mut rk = Rk4::new(h, 4).unwrap();
+    let mut y = [1.0, 2.0, 3.0, 4.0];
+    let e = rk.step(&mut sys, t0, &mut y, 1.0).unwrap_err();
+    assert_eq!(
+        e,
+        IntegrateError::NonFinite {
+            t: t0,
+            component: 2,
+            value: f64::NEG_INFINITY,
+            source_kind: NonFiniteSource::Derivative,
+        }
+    );
+    assert_eq!(y, [1.0, 2.0, 3.0, 4.0]);
+
+    // A trial stage (k2 or k3) non-finite is not itself an error: the step goes on, and the new
+    // state is checked. Here k2 is +∞ in component 3 and k3 is NaN in component 1, so the first
+    // non-finite component of y + h/6 (k1 + 2k2 + 2k3 + k4) is 1 (NaN) at t0 + h. Every stage
+    // still gets a complete trial state: the last stage sees only finite entries in components
+    // 0 and 2 (checked through dy[0], dy[2]).
+    let mut seen = Vec::new();
+    let mut sys = FnSystem::new(4, |t: f64, y: &[f64], dy: &mut [f64]| {
+        let stage = rk4_stage(t, t0, h);
+        seen.push((stage, y[0], y[2]));
+        dy.copy_from_slice(&[1.0, 1.0, 1.0, 1.0]);
+        // stage 2 is the first call at t0 + h/2 (y[3] still finite), stage 3 the second
+        if stage == 2 && y[3].is_finite() {
+            dy[3] = f64::INFINITY;
+        } else if stage == 2 {
+            dy[1] = f64::NAN;
+        }
+    });
+    let mut rk = Rk4::new(h, 4).unwrap();
+    let mut y = [1.0, 2.0, 3.0, 4.0];
+    let e = rk.step(&mut sys, t0, &mut y, 1.0).unwrap_err();
+    match e {
+        IntegrateError::NonFinite {
+            t,
+            component,
+            value,
+            source_kind,
+        } => {
+            assert_eq!(
+                (t, component, source_kind),
+                (t0 + h, 1, NonFiniteSource::State)
+            );
+            assert!(value.is_nan(), "{value}");
+        }
+        e => panic!("{e}"),
+    }
+    assert_eq!(y, [1.0, 2.0, 3.0, 4.0], "y must keep the state of t0");
+    assert_eq!(seen.len(), 4);
+    // trial states of components 0 and 2 are y + c·h·1 for c = 0, ½, ½, 1 (all finite)
+    for (&(_, y0, y2), c) in seen.iter().zip([0.0, 0.5, 0.5, 1.0]) {
+        assert_eq!((y0, y2), (1.0 + c * h, 3.0 + c * h));
+    }
+    assert_eq!(rk.stats().rhs_evals, 4);
+    assert_eq!(rk.stats().accepted, 0);
+}
