@@ -8,7 +8,7 @@
 //! ```
 //! Kernels: `baseline`, `baseline_sqrt` (the same with `1/√√|z1|` for the power), `lorenz_fixed`,
 //! `lorenz_fixed_libm` (the library forced to `powf`), `lorenz_fixed_handmodel`, `lorenz_dyn`, `duffing_fixed`, `duffing_dyn`,
-//! `n12_fixed`, `n12_dyn`, `rk4_lorenz`, `rk4_lorenz_libm`, `rk4_baseline` (the hand-written closed loop), `rk4_baseline_sqrt`, `none`; and `export_lorenz 0 PATH` (CSV of our Lorenz
+//! `n12_fixed`, `n12_dyn`, `rk4_lorenz`, `rk4_lorenz_libm`, `rk4_lorenz_handplant` (library loop over a hand-written plant), `rk4_baseline` (the hand-written closed loop), `rk4_baseline_sqrt`, `none`; and `export_lorenz 0 PATH` (CSV of our Lorenz
 //! closed loop for `benches/python/`).
 
 mod common;
@@ -75,6 +75,18 @@ fn main() {
         "n12_dyn" => ctl_loop(n12_paper_dyn(), iters, nt, &nz, &nw),
         "rk4_lorenz" => {
             let mut cl = ClosedLoop::new(lorenz::paper_plant(), lorenz_paper()).unwrap();
+            let mut y = vec![0.0; cl.ode_dim()];
+            cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
+            let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
+            let mut t = 0.0;
+            for _ in 0..iters {
+                t = rk.step(&mut cl, t, &mut y, f64::INFINITY).unwrap();
+                cl.project(&mut y);
+            }
+            y[0]
+        }
+        "rk4_lorenz_handplant" => {
+            let mut cl = ClosedLoop::new(HandLorenzPlant, lorenz_paper()).unwrap();
             let mut y = vec![0.0; cl.ode_dim()];
             cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
             let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();

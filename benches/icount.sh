@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${ICOUNT_BIN:-$(ls -t target/release/deps/icount-* | grep -v '\.d$' | head -1)}
 n1=2000; n2=22000
-kernels=${*:-baseline baseline_sqrt lorenz_fixed lorenz_fixed_libm lorenz_fixed_handmodel lorenz_dyn duffing_fixed duffing_dyn n12_fixed n12_dyn rk4_lorenz rk4_lorenz_libm rk4_baseline rk4_baseline_sqrt}
+kernels=${*:-baseline baseline_sqrt lorenz_fixed lorenz_fixed_libm lorenz_fixed_handmodel lorenz_dyn duffing_fixed duffing_dyn n12_fixed n12_dyn rk4_lorenz rk4_lorenz_libm rk4_lorenz_handplant rk4_baseline rk4_baseline_sqrt}
 ir() {
   valgrind --tool=callgrind --callgrind-out-file=/tmp/icount.$$.out "$bin" "$1" "$2" >/dev/null 2>&1
   local v; v=$(grep -E '^(summary|totals):' /tmp/icount.$$.out | head -1 | awk '{print $2}')

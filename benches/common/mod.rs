@@ -401,6 +401,36 @@ fn lorenz_loop_rhs_with(t: f64, y: &[f64; 6], law: BaselineLaw) -> [f64; 6] {
     ]
 }
 
+/// The paper's Lorenz truth plant (eq. 41 with its uncertainty) written by a user as a plain
+/// [`smc::core::Plant`] (straight-line, the arithmetic of [`lorenz_loop_rhs_baseline`]), to
+/// separate smc-plant's generic `UncertainPlant` cost in the closed loop.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HandLorenzPlant;
+
+impl smc::core::Plant<f64> for HandLorenzPlant {
+    fn state_dim(&self) -> usize {
+        3
+    }
+    fn input_dim(&self) -> usize {
+        2
+    }
+    #[inline]
+    fn rhs(&mut self, t: f64, z: &[f64], input: smc::core::PlantInput<'_, f64>, dz: &mut [f64]) {
+        let (z1, z2, z3) = (z[0], z[1], z[2]);
+        let (u, s) = (input.u, input.s);
+        let k = (s[0] * s[0] + s[1] * s[1]).sqrt().sqrt(); // ‖s‖^½
+        let s2t = (2.0 * t).sin();
+        let h = 0.5 * z1 * z1;
+        let phi0 = h + s2t * z1 + 0.2 * z2 + z3 + t / 6.0 + s2t * s2t;
+        let phi1 = h + 0.3 * z1.cos() + 0.5 * z2 * z3;
+        let d0 = k * phi0 + 0.1 * u[0] + 0.5 * u[1];
+        let d1 = k * phi1 + 0.7 * u[1];
+        dz[0] = -8.0 * z1 + 8.0 * z2;
+        dz[1] = 60.0 * z1 - z2 - z1 * z3 + u[0] + d0;
+        dz[2] = -(10.0 / 3.0) * z3 + z1 * z2 + u[1] + d1;
+    }
+}
+
 /// One classical RK4 step of [`lorenz_loop_rhs_baseline`] over a stack array (4 RHS).
 #[inline(never)]
 pub fn rk4_baseline_step(t: f64, y: &mut [f64; 6], h: f64) {

@@ -17,9 +17,9 @@ from lorenz_loop import Y0, rhs, write_csv
 H, T_FINAL, EVERY = 1e-4, 3.0, 10
 
 
-def main():
-    out = sys.argv[1] if len(sys.argv) > 1 else "/tmp/numpy_rk4_lorenz.csv"
-    steps = int(round(T_FINAL / H))
+def run(steps):
+    """RK4 over `steps` steps from Y0, recording every EVERY steps (as a user would); returns
+    (wall seconds, CPU seconds, (ts, ys))."""
     y = Y0.copy()
     ts, ys = [0.0], [y.copy()]
     t0, c0 = time.perf_counter(), time.process_time()
@@ -34,6 +34,14 @@ def main():
             ts.append((k + 1) * H)
             ys.append(y.copy())
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return wall, cpu, (ts, ys)
+
+
+def main():
+    out = sys.argv[1] if len(sys.argv) > 1 else "/tmp/numpy_rk4_lorenz.csv"
+    steps = int(round(T_FINAL / H))
+    wall, cpu, (ts, ys) = run(steps)
+    y = ys[-1]
     write_csv(out, ts, ys)
     print(f"numpy RK4: {steps} steps in {wall:.3f} s wall = {wall / steps * 1e6:.1f} us/step "
           f"(CPU {cpu:.3f} s = {cpu / steps * 1e6:.1f} us/step); "
