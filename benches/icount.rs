@@ -7,7 +7,8 @@
 //! valgrind --tool=callgrind --callgrind-out-file=/tmp/cg.out target/release/deps/icount-* lorenz_fixed 100000
 //! ```
 //! Kernels: `baseline`, `baseline_sqrt` (the same with `1/√√|z1|` for the power), `lorenz_fixed`,
-//! `lorenz_fixed_libm` (the library forced to `powf`), `lorenz_fixed_handmodel`, `lorenz_dyn`, `duffing_fixed`, `duffing_dyn`,
+//! `lorenz_fixed_libm` (the library forced to `powf`), `*_latency` variants of these four (each
+//! step waits for the previous u), `lorenz_fixed_handmodel`, `lorenz_dyn`, `duffing_fixed`, `duffing_dyn`,
 //! `n12_fixed`, `n12_dyn`, `rk4_lorenz`, `rk4_lorenz_libm`, `rk4_lorenz_handplant` (library loop over a hand-written plant), `rk4_baseline` (the hand-written closed loop), `rk4_baseline_sqrt`, `none`; and `export_lorenz 0 PATH` (CSV of our Lorenz
 //! closed loop for `benches/python/`).
 
@@ -41,6 +42,39 @@ fn ctl_loop<C: Controller<f64>>(mut c: C, iters: u64, t: f64, z: &[f64], w: &[f6
     acc
 }
 
+/// Latency variant of [`ctl_loop`]: each step's z depends on the previous step's u (through
+/// `z0 += 1e-300·u0`, which leaves z0 unchanged in value: 1e-300·|u| is far below half an ulp of
+/// z0), so consecutive steps cannot overlap in the out-of-order core and the time per step is
+/// the latency z → u, the figure that matters for one sample of a real-time loop.
+fn ctl_latency<C: Controller<f64>>(mut c: C, iters: u64, t: f64, z: &[f64], w: &[f64]) -> f64 {
+    let m = c.input_dim();
+    let mut u = vec![0.0; m];
+    let mut s = vec![0.0; m];
+    let mut dw = vec![0.0; c.memory_dim()];
+    let mut z = z.to_vec();
+    for _ in 0..iters {
+        step(&mut c, t, &z, w, &mut u, &mut s, &mut dw);
+        z[0] += 1e-300 * u[0];
+    }
+    z[0]
+}
+
+/// [`ctl_latency`] for a hand-written baseline.
+fn baseline_latency(
+    law: fn(f64, &[f64; 3], &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]),
+    iters: u64,
+    t: f64,
+    z: &[f64; 3],
+    w: &[f64; 3],
+) -> f64 {
+    let mut z = *z;
+    for _ in 0..iters {
+        let (u, _, _) = law(t, &z, w);
+        z[0] += 1e-300 * u[0];
+    }
+    z[0]
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     // `cargo bench` passes `--bench`; ignore anything that is not ours.
@@ -65,6 +99,10 @@ fn main() {
             }
             acc
         }
+        "baseline_latency" => baseline_latency(lorenz_baseline, iters, lt, &lz, &lw),
+        "baseline_sqrt_latency" => baseline_latency(lorenz_baseline_sqrt, iters, lt, &lz, &lw),
+        "lorenz_fixed_latency" => ctl_latency(lorenz_paper(), iters, lt, &lz, &lw),
+        "lorenz_fixed_libm_latency" => ctl_latency(lorenz_paper_libm(), iters, lt, &lz, &lw),
         "lorenz_fixed" => ctl_loop(lorenz_paper(), iters, lt, &lz, &lw),
         "lorenz_fixed_libm" => ctl_loop(lorenz_paper_libm(), iters, lt, &lz, &lw),
         "lorenz_fixed_handmodel" => ctl_loop(lorenz_paper_handmodel(), iters, lt, &lz, &lw),
