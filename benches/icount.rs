@@ -61,7 +61,7 @@ fn ctl_latency<C: Controller<f64>>(mut c: C, iters: u64, t: f64, z: &[f64], w: &
 
 /// [`ctl_latency`] for a hand-written baseline.
 fn baseline_latency(
-    law: fn(f64, &[f64; 3], &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]),
+    law: BaselineLaw,
     iters: u64,
     t: f64,
     z: &[f64; 3],

@@ -444,7 +444,7 @@ pub fn rk4_baseline_sqrt_step(t: f64, y: &mut [f64; 6], h: f64) {
 }
 
 /// One of the two hand-written Lorenz laws.
-type BaselineLaw = fn(f64, &[f64; 3], &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]);
+pub type BaselineLaw = fn(f64, &[f64; 3], &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]);
 
 #[inline(always)]
 fn rk4_baseline_step_with(t: f64, y: &mut [f64; 6], h: f64, law: BaselineLaw) {
