@@ -13,12 +13,13 @@
 //! cargo run --release --example embedded_loop -- --realtime   # spin-wait to each 100 µs deadline
 //! ```
 //!
-//! Measured on the development machine (2-core shared x86-64 VM under load, see
-//! docs/performance.md): controller tick (compute + memory update) median ≈ 80 ns in f32 (host
-//! libm `powf`/`sqrt`); memory from `size_of`: controller 440 B (surface 120 B, nominal model
+//! Measured on the development machine (2-core shared x86-64 VM, see docs/performance.md):
+//! controller tick (compute + memory update) median 39–49 ns in f32 (α = 3/4, so `‖z1‖^α` is
+//! `√r·√√r`, no `powf`); memory from `size_of`: controller 464 B (surface 136 B, nominal model
 //! 88 B, law 128 B — the law keeps its f64 gain record for reports), loop state (z, w, u, s)
-//! 40 B, ẇ scratch 12 B; no heap. One tick is ~60 flops plus one `powf` and three `sqrt`/div,
-//! a few µs on a Cortex-M4F at 168 MHz (not measured here: no board), well inside 100 µs.
+//! 40 B, ẇ scratch 12 B; no heap. One tick is ~60 flops plus four square roots and four
+//! divisions; on a Cortex-M4F the square roots come from the `libm` crate's software routine
+//! (not measured here: no board), still well inside 100 µs.
 
 use core::mem::size_of;
 use std::time::{Duration, Instant};
