@@ -60,13 +60,7 @@ fn ctl_latency<C: Controller<f64>>(mut c: C, iters: u64, t: f64, z: &[f64], w: &
 }
 
 /// [`ctl_latency`] for a hand-written baseline.
-fn baseline_latency(
-    law: BaselineLaw,
-    iters: u64,
-    t: f64,
-    z: &[f64; 3],
-    w: &[f64; 3],
-) -> f64 {
+fn baseline_latency(law: BaselineLaw, iters: u64, t: f64, z: &[f64; 3], w: &[f64; 3]) -> f64 {
     let mut z = *z;
     for _ in 0..iters {
         let (u, _, _) = law(t, &z, w);
