@@ -266,6 +266,26 @@ where
     }
 }
 
+impl<T: Real, N: Dim, M: Dim, F> RegularFormModel<T, N, M, F>
+where
+    DefaultAllocator: Allocator<N, N> + Allocator<M, M> + Allocator<M>,
+{
+    /// `out_i ← (i < k ? 0 : out_i) + Σ_j A*_ij z_j`, j = 0…n−1 in order, row by row in
+    /// registers (`n` the state dimension, a compile-time constant in the callers' copies).
+    #[inline(always)]
+    fn add_a_z(&self, n: usize, k: usize, z: &[T], out: &mut [T]) {
+        let a = &self.a.as_slice()[..n * n];
+        let (z, out) = (&z[..n], &mut out[..n]);
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut acc = if i < k { T::zero() } else { *o };
+            for (j, &zj) in z.iter().enumerate() {
+                acc += a[j * n + i] * zj;
+            }
+            *o = acc;
+        }
+    }
+}
+
 impl<T: Real, N: Dim, M: Dim, F: Nonlinearity<T>> NominalModel<T> for RegularFormModel<T, N, M, F>
 where
     DefaultAllocator: Allocator<N, N> + Allocator<M, M> + Allocator<M>,
@@ -304,25 +324,26 @@ where
                 out[k + i] = acc;
             }
         }
-        let (z, out) = (&z[..n], &mut out[..n]);
-        if N::try_to_usize().is_some() {
-            // Fixed size: row by row in registers, fully unrolled.
-            for (i, o) in out.iter_mut().enumerate() {
-                let mut acc = if i < k { T::zero() } else { *o };
+        // Fixed sizes, and runtime sizes n ≤ 4 through copies with a compile-time n: row by row
+        // in registers (unrolled, no bounds checks; profiled: the column-wise loop below was the
+        // largest part of a `Dyn` Lorenz controller step, 42 → 30 ns). Larger runtime sizes:
+        // column by column over the contiguous column-major storage, which vectorises (row by
+        // row measured 23 % slower at n = 12). Both: `out_i += a_ij z_j` for j = 0, 1, … in
+        // order, so every path gives the same bits.
+        match (N::try_to_usize(), n) {
+            (Some(_), _) => self.add_a_z(n, k, z, out),
+            (None, 2) => self.add_a_z(2, k, z, out),
+            (None, 3) => self.add_a_z(3, k, z, out),
+            (None, 4) => self.add_a_z(4, k, z, out),
+            (None, _) => {
+                let (z, out) = (&z[..n], &mut out[..n]);
+                out[..k].fill(T::zero());
+                let a = self.a.as_slice();
                 for (j, &zj) in z.iter().enumerate() {
-                    acc += self.a[(i, j)] * zj;
-                }
-                *o = acc;
-            }
-        } else {
-            // Runtime size: column by column over the contiguous column-major storage
-            // (`out_i += a_ij z_j` for j = 0, 1, …: the same order of additions per row).
-            out[..k].fill(T::zero());
-            let a = self.a.as_slice();
-            for (j, &zj) in z.iter().enumerate() {
-                let col = &a[j * n..(j + 1) * n];
-                for (o, &aij) in out.iter_mut().zip(col) {
-                    *o += aij * zj;
+                    let col = &a[j * n..(j + 1) * n];
+                    for (o, &aij) in out.iter_mut().zip(col) {
+                        *o += aij * zj;
+                    }
                 }
             }
         }
@@ -405,6 +426,56 @@ mod tests {
             dynm.drift(t, &z, &mut o2);
             assert_eq!(o1, want, "fixed, B2 = {b2}");
             assert_eq!(o2, want, "Dyn, B2 = {b2}");
+        }
+    }
+
+    /// `f_i(t, z) = t + i·z_0` (length m), for the size sweep below.
+    #[derive(Clone)]
+    struct G(usize);
+    impl Nonlinearity<f64> for G {
+        fn dim(&self) -> usize {
+            self.0
+        }
+        fn eval(&self, t: f64, z: &[f64], f: &mut [f64]) {
+            for (i, fi) in f.iter_mut().enumerate() {
+                *fi = t + i as f64 * z[0];
+            }
+        }
+    }
+
+    #[cfg(feature = "std")]
+    #[test]
+    fn dyn_drift_of_every_size_matches_the_hand_written_sum() {
+        use nalgebra::{DMatrix, Dyn};
+        // n = 2…4 run the size-specialised row-wise copies, n = 5…7 the column-wise loop
+        for n in 2..=7usize {
+            for m in 1..n {
+                let a = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                    ((i * 7 + j * 3) % 11) as f64 * 0.37 - 1.9
+                });
+                let z: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.8).collect();
+                let t = 0.25;
+                let model = RegularFormModel::<f64, Dyn, Dyn, G>::new(
+                    a.clone(),
+                    DMatrix::identity(m, m),
+                    G(m),
+                )
+                .unwrap();
+                let mut out = vec![f64::NAN; n];
+                model.drift(t, &z, &mut out);
+                let k = n - m;
+                for i in 0..n {
+                    let mut acc = if i < k {
+                        0.0
+                    } else {
+                        t + (i - k) as f64 * z[0]
+                    };
+                    for j in 0..n {
+                        acc += a[(i, j)] * z[j];
+                    }
+                    assert_eq!(out[i], acc, "n = {n}, m = {m}, row {i}");
+                }
+            }
         }
     }
 }
