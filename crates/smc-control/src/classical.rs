@@ -10,7 +10,7 @@
 
 use core::ops::Range;
 
-use smc_core::{sat, sgn, sig, Real, StateLabel};
+use smc_core::{sat, sgn, sig_half, Real, StateLabel};
 
 use crate::error::{check_dim, non_negative, positive, to_real, ControlError};
 use crate::law::{indexed, LawContext, ReachingLaw};
@@ -293,9 +293,8 @@ impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
         }
     }
     fn eval(&mut self, _ctx: &LawContext<T>, s: &[T], w: &[T], r: &mut [T], dw: &mut [T]) {
-        let half = T::lit(0.5);
         for i in 0..self.m {
-            r[i] = self.k1 * sig(s[i], half) - w[i];
+            r[i] = self.k1 * sig_half(s[i]) - w[i];
             dw[i] = -self.k2 * sgn(s[i]);
         }
     }
@@ -417,7 +416,7 @@ impl<T: Real> ReachingLaw<T> for AdaptiveSuperTwisting<T> {
         for i in 0..m {
             let alpha = w[m + i];
             let sg = sgn(s[i]);
-            r[i] = alpha * sig(s[i], half) - w[i];
+            r[i] = alpha * sig_half(s[i]) - w[i];
             dw[i] = -half * self.beta(alpha) * sg;
             dw[m + i] = if alpha > self.alpha_min {
                 self.rate * sgn(s[i].abs() - self.mu)

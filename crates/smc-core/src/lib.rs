@@ -25,7 +25,7 @@ pub use nalgebra;
 
 pub mod num;
 
-pub use num::{norm, sat, sgn, sig, unit_pow, FractionalPower, PowerPlan};
+pub use num::{norm, sat, sgn, sig, sig_half, unit_pow, FractionalPower, PowerPlan};
 
 /// The scalar type of the workspace: a real field that is `Copy` (`f32`, `f64`).
 ///

@@ -28,6 +28,17 @@ pub fn sig<T: Real>(x: T, p: T) -> T {
     }
 }
 
+/// `sig^(1/2)(x) = |x|^(1/2) sgn(x)` (the super-twisting term), by one correctly rounded `sqrt`
+/// instead of `powf(·, 0.5)`; `0` at `0`, NaN passed through.
+#[inline]
+pub fn sig_half<T: Real>(x: T) -> T {
+    if x == T::zero() {
+        T::zero()
+    } else {
+        x.abs().sqrt() * sgn(x)
+    }
+}
+
 /// Saturation `sat(x/φ)`: `x/φ` clipped to `[-1, 1]` (the boundary-layer switching function).
 /// `phi` must be positive; this is checked where the parameter is validated, not here.
 #[inline]
@@ -265,6 +276,23 @@ mod tests {
         assert!((norm(&v) / (1e300 * 2f64.sqrt()) - 1.0).abs() < 1e-15);
         let w = [1e-300f64, 1e-300];
         assert!((norm(&w) / (1e-300 * 2f64.sqrt()) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn sig_half_is_sig_of_one_half() {
+        assert_eq!(sig_half(0.0f64), 0.0);
+        assert_eq!(sig_half(-0.0f64), 0.0);
+        assert!(sig_half(f64::NAN).is_nan());
+        assert_eq!(sig_half(4.0f64), 2.0);
+        assert_eq!(sig_half(-2.25f32), -1.5);
+        for x in [1e-300f64, 3.7e-5, 0.5, 2.0, 1e10, 1.7e308] {
+            for x in [x, -x] {
+                let (a, b) = (sig_half(x), sig(x, 0.5));
+                // both within half an ulp of the exact value (sqrt is correctly rounded, glibc's
+                // pow is below 1 ulp), so at most one ulp apart
+                assert!((a - b).abs() <= f64::EPSILON * a.abs(), "{x}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]
