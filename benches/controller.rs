@@ -261,5 +261,87 @@ fn surface(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, lorenz, duffing, n12, classical, surface);
+/// Steps chained so that each waits for the previous u (`z0 += 1e-300·u0`, which leaves the
+/// value of z0 unchanged): criterion's time divided by [`CHAIN`] is the latency z → u of one
+/// step, what one sample of a real-time loop waits for (the throughput benches above let the
+/// out-of-order core overlap independent steps).
+const CHAIN: usize = 64;
+
+fn latency_ctl<C: Controller<f64>>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    mut c: C,
+    t: f64,
+    z: &[f64],
+    w: &[f64],
+) {
+    let m = c.input_dim();
+    let (mut u, mut s) = (vec![0.0; m], vec![0.0; m]);
+    let mut dw = vec![0.0; c.memory_dim()];
+    let mut zz = z.to_vec();
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            zz.copy_from_slice(black_box(z));
+            for _ in 0..CHAIN {
+                step(&mut c, t, &zz, w, &mut u, &mut s, &mut dw);
+                zz[0] += 1e-300 * u[0];
+            }
+            black_box(&zz);
+        })
+    });
+}
+
+fn latency_baseline(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    law: BaselineLaw,
+    t: f64,
+    z: &[f64; 3],
+    w: &[f64; 3],
+) {
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            let mut zz = *black_box(z);
+            for _ in 0..CHAIN {
+                let (u, _, _) = law(t, &zz, w);
+                zz[0] += 1e-300 * u[0];
+            }
+            black_box(zz);
+        })
+    });
+}
+
+fn lorenz_latency(c: &mut Criterion) {
+    let (t, z, w) = LORENZ_POINT;
+    let mut g = c.benchmark_group("lorenz_step_latency_x64");
+    latency_baseline(&mut g, "baseline_hand_written", lorenz_baseline, t, &z, &w);
+    latency_baseline(
+        &mut g,
+        "baseline_hand_written_sqrt",
+        lorenz_baseline_sqrt,
+        t,
+        &z,
+        &w,
+    );
+    latency_ctl(&mut g, "paper_fixed", lorenz_paper(), t, &z, &w);
+    latency_ctl(
+        &mut g,
+        "paper_fixed_libm_pow",
+        lorenz_paper_libm(),
+        t,
+        &z,
+        &w,
+    );
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    lorenz,
+    lorenz_latency,
+    duffing,
+    n12,
+    classical,
+    surface
+);
 criterion_main!(benches);
