@@ -51,29 +51,20 @@ fn check_baseline() {
     let mut c = lorenz_paper();
     let (mut u, mut s, mut dw) = ([0.0; 2], [0.0; 2], [0.0; 3]);
     step(&mut c, t, &z, &w, &mut u, &mut s, &mut dw);
-    let (ub, sb, dwb) = lorenz_baseline(t, &z, &w);
-    let (uq, sq, dwq) = lorenz_baseline_sqrt(t, &z, &w);
-    for (a, b) in ub
-        .iter()
-        .chain(&sb)
-        .chain(&dwb)
-        .zip(uq.iter().chain(&sq).chain(&dwq))
-    {
-        assert!(
-            (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
-            "baseline {a} vs sqrt baseline {b}"
-        );
-    }
-    for (a, b) in u
-        .iter()
-        .chain(&s)
-        .chain(&dw)
-        .zip(ub.iter().chain(&sb).chain(&dwb))
-    {
-        assert!(
-            (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
-            "library {a} vs baseline {b}"
-        );
+    let flat =
+        |(u, s, dw): ([f64; 2], [f64; 2], [f64; 3])| [u[0], u[1], s[0], s[1], dw[0], dw[1], dw[2]];
+    let base = flat(lorenz_baseline(t, &z, &w));
+    let pairs = [
+        ("sqrt baseline", flat(lorenz_baseline_sqrt(t, &z, &w))),
+        ("library", flat((u, s, dw))),
+    ];
+    for (what, v) in pairs {
+        for (a, b) in v.iter().zip(&base) {
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "{what} {a} vs baseline {b}"
+            );
+        }
     }
 }
 

@@ -69,6 +69,21 @@ fn baseline_latency(law: BaselineLaw, iters: u64, t: f64, z: &[f64; 3], w: &[f64
     z[0]
 }
 
+/// `iters` closed-loop RK4 steps (h = 1e-4) of the Lorenz loop from the paper's z(0), with the
+/// library's `ClosedLoop` and `Rk4` over `plant` and `ctl`.
+fn rk4_loop<P: smc::core::Plant<f64>, C: Controller<f64>>(plant: P, ctl: C, iters: u64) -> f64 {
+    let mut cl = ClosedLoop::new(plant, ctl).unwrap();
+    let mut y = vec![0.0; cl.ode_dim()];
+    cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
+    let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
+    let mut t = 0.0;
+    for _ in 0..iters {
+        t = rk.step(&mut cl, t, &mut y, f64::INFINITY).unwrap();
+        cl.project(&mut y);
+    }
+    y[0]
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     // `cargo bench` passes `--bench`; ignore anything that is not ours.
@@ -105,42 +120,9 @@ fn main() {
         "duffing_dyn" => ctl_loop(duffing_paper_dyn(), iters, dt, &dz, &dw),
         "n12_fixed" => ctl_loop(n12_paper(), iters, nt, &nz, &nw),
         "n12_dyn" => ctl_loop(n12_paper_dyn(), iters, nt, &nz, &nw),
-        "rk4_lorenz" => {
-            let mut cl = ClosedLoop::new(lorenz::paper_plant(), lorenz_paper()).unwrap();
-            let mut y = vec![0.0; cl.ode_dim()];
-            cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
-            let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
-            let mut t = 0.0;
-            for _ in 0..iters {
-                t = rk.step(&mut cl, t, &mut y, f64::INFINITY).unwrap();
-                cl.project(&mut y);
-            }
-            y[0]
-        }
-        "rk4_lorenz_handplant" => {
-            let mut cl = ClosedLoop::new(HandLorenzPlant, lorenz_paper()).unwrap();
-            let mut y = vec![0.0; cl.ode_dim()];
-            cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
-            let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
-            let mut t = 0.0;
-            for _ in 0..iters {
-                t = rk.step(&mut cl, t, &mut y, f64::INFINITY).unwrap();
-                cl.project(&mut y);
-            }
-            y[0]
-        }
-        "rk4_lorenz_libm" => {
-            let mut cl = ClosedLoop::new(lorenz::paper_plant(), lorenz_paper_libm()).unwrap();
-            let mut y = vec![0.0; cl.ode_dim()];
-            cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
-            let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
-            let mut t = 0.0;
-            for _ in 0..iters {
-                t = rk.step(&mut cl, t, &mut y, f64::INFINITY).unwrap();
-                cl.project(&mut y);
-            }
-            y[0]
-        }
+        "rk4_lorenz" => rk4_loop(lorenz::paper_plant(), lorenz_paper(), iters),
+        "rk4_lorenz_handplant" => rk4_loop(HandLorenzPlant, lorenz_paper(), iters),
+        "rk4_lorenz_libm" => rk4_loop(lorenz::paper_plant(), lorenz_paper_libm(), iters),
         "rk4_baseline_sqrt" => {
             let mut yb = [2.0, 4.0, -5.0, 0.0, 0.0, 1.0];
             let mut t = 0.0;

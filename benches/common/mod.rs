@@ -382,8 +382,17 @@ pub fn lorenz_loop_rhs_baseline(t: f64, y: &[f64; 6]) -> [f64; 6] {
 /// [`lorenz_loop_rhs_baseline`] with the controller `law` (one of the two baselines).
 #[inline(always)]
 fn lorenz_loop_rhs_with(t: f64, y: &[f64; 6], law: BaselineLaw) -> [f64; 6] {
-    let (z1, z2, z3) = (y[0], y[1], y[2]);
-    let (u, s, dw) = law(t, &[z1, z2, z3], &[y[3], y[4], y[5]]);
+    let z = [y[0], y[1], y[2]];
+    let (u, s, dw) = law(t, &z, &[y[3], y[4], y[5]]);
+    let dz = lorenz_truth_baseline(t, &z, &u, &s);
+    [dz[0], dz[1], dz[2], dw[0], dw[1], dw[2]]
+}
+
+/// The paper's Lorenz truth plant written out by hand (eq. 41 with the uncertainty φ(t, z)
+/// ‖s‖^½ + G u): `ż` from z, the applied u and the sliding variable s.
+#[inline(always)]
+fn lorenz_truth_baseline(t: f64, z: &[f64; 3], u: &[f64; 2], s: &[f64; 2]) -> [f64; 3] {
+    let (z1, z2, z3) = (z[0], z[1], z[2]);
     let k = (s[0] * s[0] + s[1] * s[1]).sqrt().sqrt(); // ‖s‖^½
     let s2t = (2.0 * t).sin();
     let h = 0.5 * z1 * z1;
@@ -395,9 +404,6 @@ fn lorenz_loop_rhs_with(t: f64, y: &[f64; 6], law: BaselineLaw) -> [f64; 6] {
         -8.0 * z1 + 8.0 * z2,
         60.0 * z1 - z2 - z1 * z3 + u[0] + d0,
         -(10.0 / 3.0) * z3 + z1 * z2 + u[1] + d1,
-        dw[0],
-        dw[1],
-        dw[2],
     ]
 }
 
@@ -416,18 +422,13 @@ impl smc::core::Plant<f64> for HandLorenzPlant {
     }
     #[inline]
     fn rhs(&mut self, t: f64, z: &[f64], input: smc::core::PlantInput<'_, f64>, dz: &mut [f64]) {
-        let (z1, z2, z3) = (z[0], z[1], z[2]);
-        let (u, s) = (input.u, input.s);
-        let k = (s[0] * s[0] + s[1] * s[1]).sqrt().sqrt(); // ‖s‖^½
-        let s2t = (2.0 * t).sin();
-        let h = 0.5 * z1 * z1;
-        let phi0 = h + s2t * z1 + 0.2 * z2 + z3 + t / 6.0 + s2t * s2t;
-        let phi1 = h + 0.3 * z1.cos() + 0.5 * z2 * z3;
-        let d0 = k * phi0 + 0.1 * u[0] + 0.5 * u[1];
-        let d1 = k * phi1 + 0.7 * u[1];
-        dz[0] = -8.0 * z1 + 8.0 * z2;
-        dz[1] = 60.0 * z1 - z2 - z1 * z3 + u[0] + d0;
-        dz[2] = -(10.0 / 3.0) * z3 + z1 * z2 + u[1] + d1;
+        let d = lorenz_truth_baseline(
+            t,
+            &[z[0], z[1], z[2]],
+            &[input.u[0], input.u[1]],
+            &[input.s[0], input.s[1]],
+        );
+        dz[..3].copy_from_slice(&d);
     }
 }
 
