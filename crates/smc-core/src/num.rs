@@ -222,11 +222,8 @@ impl<T: Real> FractionalPower<T> {
     #[inline(never)]
     fn eval_other(&self, x: T) -> T {
         match self.kernel {
-            Kernel::ThreeQuarters => {
-                let r1 = x.sqrt();
-                r1 * r1.sqrt()
-            }
-            Kernel::Half => x.sqrt(),
+            // handled inline by `eval` (which never calls here for them)
+            Kernel::ThreeQuarters | Kernel::Half => self.eval(x),
             Kernel::Quarter => x.sqrt().sqrt(),
             Kernel::Eighths(mask) => {
                 // depth 3 (mask ≥ 4): x^(1/2), x^(1/4), x^(1/8); 1·r is exact
