@@ -1,17 +1,14 @@
 //! # smc-cli
 //!
-//! The library behind the `smc` binary: scenario files (TOML, checked into
-//! [`scenario::Scenario`]), building the library parts from them, running, writing
-//! `trajectory.csv` / `metrics.json` / figures atomically, the design check and the
-//! reproduction of the paper's Section IV.
+//! The application behind the `smc` binary: commands, staged output directories, CSV/JSON
+//! writers, figures, progress bars, the sweep journal (resume, merge) and the report of
+//! `smc paper`. Everything about scenario files themselves (schema, validation, building,
+//! design analysis, the sweep engine) is the library crate `smc-scenario`.
 #![forbid(unsafe_code)]
 
-pub mod build;
 pub mod commands;
 pub mod output;
 pub mod paper;
 pub mod plot;
 pub mod run;
-pub mod scenario;
 pub mod sweep;
-pub mod theorem;

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use smc_cli::commands;
-use smc_cli::scenario::ScenarioError;
+use smc_scenario::ScenarioError;
 
 #[derive(Parser, Debug)]
 #[command(

@@ -29,12 +29,12 @@ use rayon::prelude::*;
 use serde::Serialize;
 use smc_core::{ControlOutput, Controller, Plant, StateLabel};
 
-use crate::build::{self, ReferenceSurfacePlant};
 use crate::commands::override_t_final;
 use crate::output::{self, RunData, StagedDir};
 use crate::plot::{self, Figure, Panel, Series};
 use crate::run::{self, MetricsJson, Progress, SettleJson};
-use crate::scenario::{self, ControllerSpec, IntegratorSpec, Scenario, SurfaceSpec};
+use smc_scenario::build::{self, ReferenceSurfacePlant};
+use smc_scenario::spec::{self as scenario, ControllerSpec, IntegratorSpec, Scenario, SurfaceSpec};
 
 /// The built-in scenario files (copies of `examples/scenarios/*.toml`).
 const BUILTIN: [(&str, &str); 6] = [
@@ -126,7 +126,7 @@ fn load_scenario(dir: Option<&Path>, file: &str) -> anyhow::Result<(Scenario, St
     if let Some(d) = dir {
         let p = d.join(file);
         if p.exists() {
-            return Ok((scenario::load(&p)?, p.display().to_string()));
+            return Ok((smc_scenario::load(&p)?, p.display().to_string()));
         }
         if file == "duffing.toml" || file == "lorenz.toml" {
             anyhow::bail!("{}: not found (--scenarios needs duffing.toml and lorenz.toml; the comparison files fall back to the built-in copies)", p.display());
@@ -137,7 +137,7 @@ fn load_scenario(dir: Option<&Path>, file: &str) -> anyhow::Result<(Scenario, St
         .find(|(n, _)| *n == file)
         .with_context(|| format!("no built-in scenario {file}"))?;
     let name = format!("examples/scenarios/{file} (built in)");
-    Ok((scenario::parse(Path::new(&name), text)?, name))
+    Ok((smc_scenario::parse(Path::new(&name), text)?, name))
 }
 
 /// Simulates one scenario; `reference` replaces the controller's s in the uncertainty.
@@ -157,7 +157,7 @@ fn simulate(sc: &Scenario, reference: Option<&Scenario>, label: &str) -> anyhow:
         Some(Ok(surface)) => Box::new(ReferenceSurfacePlant::new(built.plant, surface)),
         _ => built.plant,
     };
-    let opts = run::sim_options(sc);
+    let opts = smc_scenario::run::sim_options(sc);
     let mut quiet = Progress::new(label, sc.simulation.t_final, true);
     let outcome = run::simulate(sc, plant, built.controller, &opts, &mut quiet)?;
     let data = run::run_data(label, &outcome.record);
@@ -192,7 +192,7 @@ fn simulate_uncontrolled(sc: &Scenario, horizon: f64) -> anyhow::Result<Done> {
     };
     let plant = build::build_plant(&sc)?;
     let ctrl = Zero { n: sc.n, m: sc.m };
-    let opts = run::sim_options(&sc);
+    let opts = smc_scenario::run::sim_options(&sc);
     let mut quiet = Progress::new("uncontrolled", horizon, true);
     let outcome = run::simulate(&sc, plant, ctrl, &opts, &mut quiet)?;
     let data = run::run_data("uncontrolled", &outcome.record);

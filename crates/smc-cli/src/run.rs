@@ -7,12 +7,12 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use smc_core::{Controller, Plant};
-use smc_integrate::{DormandPrince, DpOptions, Euler, Rk4};
-use smc_sim::{Flow, Metrics, Record, SimOptions, SimOutcome, Simulation, StopReason};
+use smc_scenario::run::{status_text, RunError};
+use smc_scenario::Scenario;
+use smc_sim::{Metrics, Record, SimOptions, SimOutcome, StopReason};
 
 use crate::output::{self, RunData, StagedDir};
 use crate::plot::{self, Figure, Panel, Series};
-use crate::scenario::{IntegratorSpec, Mode, Scenario};
 
 /// `metrics.json`, one run.
 #[derive(Clone, Debug, Serialize)]
@@ -137,15 +137,6 @@ impl MetricsJson {
     }
 }
 
-/// Human-readable stop reason.
-pub fn status_text(stop: &StopReason) -> String {
-    match stop {
-        StopReason::Completed => "completed".into(),
-        StopReason::Fault(f) => format!("fault: {f}"),
-        StopReason::Observer { t } => format!("stopped by observer at t = {t}"),
-    }
-}
-
 /// Copies a record into [`RunData`].
 pub fn run_data(label: &str, rec: &Record) -> RunData {
     let n = rec.state_dim();
@@ -166,26 +157,6 @@ pub fn run_data(label: &str, rec: &Record) -> RunData {
         d.w.extend_from_slice(rec.w(k));
     }
     d
-}
-
-/// Simulator options of a scenario (with `t_final` as given).
-pub fn sim_options(sc: &Scenario) -> SimOptions {
-    let s = &sc.simulation;
-    let mut o = SimOptions::new(0.0, s.t_final, s.dt_out);
-    o.divergence_bound = s.divergence_bound;
-    o.mode = match s.mode {
-        Mode::Continuous => smc_sim::Mode::Continuous,
-        Mode::Sampled { ts } => {
-            let substeps = match sc.integrator {
-                IntegratorSpec::Euler { h } | IntegratorSpec::Rk4 { h } => {
-                    ((ts / h).round() as usize).max(1)
-                }
-                IntegratorSpec::Dopri5 { .. } => 1,
-            };
-            smc_sim::Mode::Sampled { ts, substeps }
-        }
-    };
-    o
 }
 
 /// A progress bar on stderr that only appears once a run has taken about a second.
@@ -236,18 +207,8 @@ impl Progress {
     }
 }
 
-/// Errors of a run that are not bad input.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// The simulator rejected the configuration.
-    #[error("simulation setup: {0}")]
-    Config(#[from] smc_sim::ConfigError),
-    /// The integrator rejected its parameters.
-    #[error("integrator: {0}")]
-    Integrator(#[from] smc_integrate::IntegrateError),
-}
-
-/// Runs any plant/controller pair with the scenario's integrator and options.
+/// Runs any plant/controller pair with the scenario's integrator and options
+/// ([`smc_scenario::run::simulate`]) behind a progress bar.
 pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     sc: &Scenario,
     plant: P,
@@ -255,41 +216,9 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     opts: &SimOptions,
     progress: &mut Progress,
 ) -> Result<SimOutcome, RunError> {
-    let mut sim = Simulation::new(plant, controller, opts)?;
-    let dim = sim.ode_dim();
-    let z0 = sc.simulation.initial_state.clone();
-    let mut obs = |s: &smc_sim::Sample<'_>| {
-        progress.update(s.t);
-        Flow::Continue
-    };
-    let out = match &sc.integrator {
-        IntegratorSpec::Euler { h } => {
-            sim.run_with_observer(&mut Euler::new(*h, dim)?, &z0, &mut obs)?
-        }
-        IntegratorSpec::Rk4 { h } => {
-            sim.run_with_observer(&mut Rk4::new(*h, dim)?, &z0, &mut obs)?
-        }
-        IntegratorSpec::Dopri5 {
-            rtol,
-            atol,
-            h0,
-            h_min,
-            h_max,
-            max_steps,
-        } => {
-            let o = DpOptions {
-                rtol: *rtol,
-                atol: *atol,
-                h_init: h0.unwrap_or(0.0),
-                h_min: *h_min,
-                h_max: *h_max,
-                max_steps: *max_steps,
-            };
-            sim.run_with_observer(&mut DormandPrince::new(o, dim)?, &z0, &mut obs)?
-        }
-    };
+    let out = smc_scenario::run::simulate(sc, plant, controller, opts, &mut |t| progress.update(t));
     progress.finish();
-    Ok(out)
+    out
 }
 
 /// Time-series figure of several runs: one panel per component.

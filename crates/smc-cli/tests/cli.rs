@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use common::{code, shipped, smc_s, stderr, stdout, tomls, Scratch};
 use serde_json::Value;
-use smc_cli::scenario::{self, Scenario};
+use smc_scenario::{self as scenario, Scenario};
 
 /// The CSV as header + rows of numbers.
 struct Csv {

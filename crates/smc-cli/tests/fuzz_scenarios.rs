@@ -13,7 +13,8 @@ use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
 use proptest::test_runner::Config;
-use smc_cli::scenario::{self, ControllerSpec, Mode, Scenario, ScenarioError, SurfaceSpec};
+use smc_scenario as scenario;
+use smc_scenario::spec::{ControllerSpec, Mode, Scenario, ScenarioError, SurfaceSpec};
 use toml::{Table, Value};
 
 const FILE: &str = "fuzz.toml";
@@ -183,7 +184,7 @@ fn library_path(text: &str) -> Result<Verdict, String> {
             check_valid(&sc)?;
             // Either may reject the design (uncontrollable, singular QB*, …) with a
             // ScenarioError; neither may panic.
-            let built = smc_cli::build::build(&sc);
+            let built = smc_scenario::build::build(&sc);
             if let Err(e) = &built {
                 check_error(e, text)?;
             }
@@ -725,7 +726,7 @@ fn stages(strat: &impl Strategy<Value = String>, n: usize) -> Stages {
             Err(ScenarioError::Syntax(_)) => c.syntax += 1,
             Err(_) => c.invalid += 1,
             Ok(sc) => {
-                if smc_cli::build::build(&sc).is_ok() {
+                if smc_scenario::build::build(&sc).is_ok() {
                     c.built += 1;
                 } else {
                     c.rejected += 1;

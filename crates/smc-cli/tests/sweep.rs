@@ -6,13 +6,14 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use smc_cli::scenario::{self, Scenario};
-use smc_cli::sweep::draw::{draw, plant_params, run_seed};
-use smc_cli::sweep::summary::{quantile, Z95};
-use smc_cli::sweep::table::{Columns, RunRow};
-use smc_cli::sweep::wrap::{hashed_normal, FrequencyScaledPlant};
-use smc_cli::sweep::{merge, run_sweep, spec_of, wilson, SweepError, SweepOptions};
+use smc_cli::sweep::{merge, run_sweep, spec_of, SweepError, SweepOptions};
 use smc_core::{Plant, PlantInput};
+use smc_scenario::sweep::draw::{draw, plant_params, run_seed};
+use smc_scenario::sweep::summary::{quantile, Z95};
+use smc_scenario::sweep::table::{Columns, RunRow};
+use smc_scenario::sweep::wilson;
+use smc_scenario::sweep::wrap::{hashed_normal, FrequencyScaledPlant};
+use smc_scenario::{self as scenario, Scenario};
 
 /// The paper's Duffing example, shortened (1 s, h = 1e-3) so a sweep of a dozen runs is quick.
 fn duffing(sweep: &str) -> String {
@@ -427,8 +428,8 @@ fn hashed_noise_is_standard_normal() {
 fn frequency_scaled_plant_is_the_plant_at_k_1_and_shifts_only_d() {
     let sc = load(&duffing(""));
     let mut bare_sc = sc.clone();
-    bare_sc.uncertainty = scenario::UncertaintySpec::None;
-    let build = |s: &Scenario| smc_cli::build::build_plant(s).unwrap();
+    bare_sc.uncertainty = smc_scenario::spec::UncertaintySpec::None;
+    let build = |s: &Scenario| smc_scenario::build::build_plant(s).unwrap();
     let (z, u, s) = ([0.7, -1.3], [2.0], [0.4]);
     let input = PlantInput { u: &u, s: &s };
     for t in [0.0, 0.3, 1.7] {

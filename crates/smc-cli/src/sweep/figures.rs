@@ -9,7 +9,7 @@ use plotters::prelude::*;
 
 use crate::plot::{ensure_font, tick_label, PlotError, FAMILY};
 
-use super::table::{Columns, RunRow};
+use smc_scenario::sweep::{Columns, RunRow};
 
 /// Bin counts of `v` over `[lo, hi]` in `bins` equal bins.
 pub fn histogram(v: &[f64], bins: usize) -> (f64, f64, Vec<u64>) {

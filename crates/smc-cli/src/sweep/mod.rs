@@ -19,13 +19,7 @@
 //! `scenario.toml` (a copy).
 
 pub mod cli;
-pub mod draw;
 pub mod figures;
-pub mod one;
-pub mod spec;
-pub mod summary;
-pub mod table;
-pub mod wrap;
 
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
@@ -38,12 +32,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::Scenario;
+use smc_scenario::Scenario;
 
-pub use one::run_one;
-pub use spec::{validate_spec, SweepSpec};
-pub use summary::{summarize, wilson, Summary};
-pub use table::{Columns, RunRow};
+use smc_scenario::spec::SweepSpec;
+use smc_scenario::sweep::{guarded_run, summarize, Columns, RunRow, Summary};
 
 /// Errors of a sweep or a merge (not bad scenario input, which is a `ScenarioError`).
 #[derive(Debug, thiserror::Error)]
@@ -302,30 +294,6 @@ fn finish(
         figures::write_figures(dir, &man.scenario, cols, &rows)?;
     }
     Ok(s)
-}
-
-/// [`run_one`], with a panic inside a library part caught and turned into a failed row
-/// (`panic: …`), so one bad draw cannot take the sweep down.
-pub fn guarded_run(sc: &Scenario, spec: &SweepSpec, cols: &Columns, seed: u64, i: u64) -> RunRow {
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_one(sc, spec, cols, seed, i)
-    }));
-    r.unwrap_or_else(|p| {
-        let msg = p
-            .downcast_ref::<&str>()
-            .map(|s| (*s).to_string())
-            .or_else(|| p.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown payload".into());
-        let d = draw::draw(sc, spec, seed, i);
-        RunRow {
-            index: i,
-            seed: d.seed,
-            drawn: table::drawn_values(&d),
-            success: false,
-            metrics: vec![None; cols.metrics.len()],
-            reason: format!("panic: {msg}"),
-        }
-    })
 }
 
 /// Runs (or resumes) a sweep of `sc` into `out`.

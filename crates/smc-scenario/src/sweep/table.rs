@@ -3,10 +3,10 @@
 //! shortest round-trip formatting, so parsing a row and writing it again gives the same bytes;
 //! an absent metric (e.g. a convergence time that never happened) is an empty field.
 
-use crate::scenario::Scenario;
+use crate::spec::Scenario;
 
 use super::draw::{plant_params, Draw};
-use super::SweepSpec;
+use crate::spec::SweepSpec;
 
 /// The column layout of a sweep's `runs.csv` (fixed by the scenario and its `[sweep]` table).
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -1,10 +1,10 @@
-//! Checks of a matrix-given plant `ż = A z + B (u + d)` at validation time, so that `smc run`
-//! rejects a design the paper's theory excludes as bad input (exit code 2) instead of running it.
+//! Assumptions 1–2 of the paper on the plant's pair, checked when a scenario is parsed, so that a
+//! design the theory excludes is bad input (exit code 2 in `smc`) instead of a run.
 
 use nalgebra::DMatrix;
 use smc_linalg::{check_controllable, input_rank, Tolerance};
 
-use super::{Mat, PlantSpec, Scenario, ScenarioError, Source};
+use crate::spec::{Mat, PlantSpec, Scenario, ScenarioError, Source};
 
 fn dmat(m: &Mat) -> DMatrix<f64> {
     DMatrix::from_row_slice(m.rows, m.cols, &m.data)
@@ -13,7 +13,7 @@ fn dmat(m: &Mat) -> DMatrix<f64> {
 /// Assumption 2 (rank B = m) and Assumption 1 ((A, B) controllable, PBH test per eigenvalue)
 /// for `plant.a`, `plant.b`. The messages carry the numbers of smc-linalg's reports (the
 /// failing eigenvalue, its PBH rank, σ_min and the tolerance).
-pub(crate) fn linear_pair(src: &Source, a: &Mat, b: &Mat) -> Result<(), ScenarioError> {
+fn linear_pair(src: &Source, a: &Mat, b: &Mat) -> Result<(), ScenarioError> {
     let (am, bm) = (dmat(a), dmat(b));
     input_rank(&bm, Tolerance::Auto)
         .and_then(|r| r.check())
@@ -26,11 +26,11 @@ pub(crate) fn linear_pair(src: &Source, a: &Mat, b: &Mat) -> Result<(), Scenario
 /// Assumption 1 for the named systems (duffing, lorenz, chen, hyper-rossler), whose parameters
 /// may make the pair uncontrollable (e.g. Lorenz with `a = 0`: z1 never sees the input). The
 /// pair (A*, B*) is the builder's (`crate::build::pair`); reported at `plant`.
-pub(crate) fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
+fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
     if matches!(sc.plant, PlantSpec::Linear { .. }) {
         return Ok(()); // checked on the matrices as given, see `linear_pair`
     }
-    let (a, b) = crate::build::pair(sc)?;
+    let (a, b) = super::pair(sc)?;
     check_controllable(&a, &b, Tolerance::Auto).map_err(|e| {
         sc.source.invalid(
             "plant",
@@ -41,4 +41,13 @@ pub(crate) fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
         )
     })?;
     Ok(())
+}
+
+/// Assumptions 1–2 for the scenario's plant: on the matrices as given (`plant.a`, `plant.b`),
+/// or on the named system's (A*, B*) with the file's parameters (`plant`).
+pub fn check_assumptions(sc: &Scenario) -> Result<(), ScenarioError> {
+    match &sc.plant {
+        PlantSpec::Linear { a, b, .. } => linear_pair(&sc.source, a, b),
+        _ => named_system(sc),
+    }
 }

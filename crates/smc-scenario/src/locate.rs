@@ -7,6 +7,8 @@
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
+use crate::spec::{Diagnostic, ScenarioError, Source};
+
 /// A 1-based line and column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LineCol {
@@ -173,6 +175,56 @@ fn find_in_value(v: &Spanned<DeValue<'_>>, offset: usize) -> Option<String> {
         }),
         _ => None,
     }
+}
+
+/// A TOML or schema error as a [`ScenarioError::Syntax`] at the most precise key: serde
+/// reports an unknown field or a type error inside a tagged table at the table, so the field
+/// is looked up in the text.
+pub(crate) fn syntax_error(src: &Source, e: &toml::de::Error) -> ScenarioError {
+    let span = e.span();
+    let pos = span.as_ref().map(|s| line_col(&src.text, s.start));
+    let mut key = span
+        .as_ref()
+        .and_then(|s| path_at(&src.text, s.start))
+        .unwrap_or_default();
+    let message = e.message().trim().to_owned();
+    let mut pos = pos;
+    // serde reports an unknown field of a tagged table at the table; point at the field itself.
+    if let Some(field) = message
+        .strip_prefix("unknown field `")
+        .and_then(|r| r.split('`').next())
+    {
+        // Plain tables already point at the field itself; tagged ones at the table.
+        let full = if key.is_empty() || key == field {
+            field.to_owned()
+        } else if key.ends_with(&format!(".{field}")) {
+            key.clone()
+        } else {
+            format!("{key}.{field}")
+        };
+        if let Some(p) = locate(&src.text, &full) {
+            pos = Some(p);
+            key = full;
+        }
+    }
+    // Likewise a type error inside a tagged table: find the one field of the reported kind.
+    if let Some(unexpected) = message
+        .strip_prefix("invalid type: ")
+        .and_then(|r| r.split(", expected").next())
+    {
+        if let Some(full) = child_of_kind(&src.text, &key, unexpected) {
+            if let Some(p) = locate(&src.text, &full) {
+                pos = Some(p);
+                key = full;
+            }
+        }
+    }
+    ScenarioError::Syntax(Diagnostic {
+        file: src.file.clone(),
+        key,
+        pos,
+        message,
+    })
 }
 
 #[cfg(test)]

@@ -2,6 +2,10 @@
 //! controller, integrator. Library construction errors are reported as [`ScenarioError`]s that
 //! name the scenario key responsible (exit code 2).
 
+mod assumptions;
+
+pub use assumptions::check_assumptions;
+
 use nalgebra::{DMatrix, Dyn};
 use smc_control::{
     AdaptationSafeguards, AdaptiveStaParams, AdaptiveSuperTwisting, AntiWindup, ControlError,
@@ -19,7 +23,7 @@ use smc_plant::{
     ModelDims, NoDisturbance, PlantError, RegularFormModel, UncertainPlant, ZeroNonlinearity,
 };
 
-use crate::scenario::{
+use crate::spec::{
     ControllerSpec, JacobianKind, Mat, Mode, Nonlinearity, PlantSpec, Scenario, ScenarioError,
     SurfaceSpec, SwitchingSpec, UncertaintySpec,
 };

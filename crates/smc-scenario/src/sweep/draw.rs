@@ -8,9 +8,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::scenario::{IntegratorSpec, Mat, Mode, PlantSpec, Scenario, UncertaintySpec};
+use crate::spec::{IntegratorSpec, Mat, Mode, PlantSpec, Scenario, UncertaintySpec};
 
-use super::SweepSpec;
+use crate::spec::SweepSpec;
 
 /// SplitMix64's output function (Steele, Lea, Flood 2014): a bijective 64-bit mixer.
 pub fn splitmix64(x: u64) -> u64 {

@@ -1,4 +1,7 @@
-use super::*;
+use std::path::Path;
+
+use crate::parse;
+use crate::spec::*;
 
 const DUFFING: &str = r#"
 name = "duffing"

@@ -4,13 +4,13 @@ use smc_core::{Controller, Plant};
 use smc_sim::{Fault, StopReason};
 
 use crate::build;
-use crate::run::{self, Progress};
-use crate::scenario::{IntegratorSpec, Mode, Scenario, UncertaintySpec};
+use crate::run;
+use crate::spec::{IntegratorSpec, Mode, Scenario, UncertaintySpec};
 
 use super::draw::{apply, draw, Draw};
 use super::table::{drawn_values, Columns, RunRow};
 use super::wrap::{FrequencyScaledPlant, NoisyController};
-use super::SweepSpec;
+use crate::spec::SweepSpec;
 
 /// The failure class of a fault (the part of `reason` before the colon).
 pub fn fault_class(f: &Fault) -> &'static str {
@@ -81,8 +81,7 @@ pub fn run_one(sc: &Scenario, spec: &SweepSpec, cols: &Columns, master: u64, ind
         }
     };
     let opts = run::sim_options(&truth);
-    let mut progress = Progress::new("", truth.simulation.t_final, true);
-    let out = match run::simulate(&truth, plant, controller, &opts, &mut progress) {
+    let out = match run::simulate(&truth, plant, controller, &opts, &mut |_| {}) {
         Ok(o) => o,
         Err(e) => {
             row.reason = format!("setup: {e}");
@@ -133,4 +132,28 @@ pub fn run_one(sc: &Scenario, spec: &SweepSpec, cols: &Columns, master: u64, ind
         StopReason::Observer { t } => row.reason = format!("stopped: by observer at t = {t}"),
     }
     row
+}
+
+/// [`run_one`], with a panic inside a library part caught and turned into a failed row
+/// (`panic: …`), so one bad draw cannot take the sweep down.
+pub fn guarded_run(sc: &Scenario, spec: &SweepSpec, cols: &Columns, seed: u64, i: u64) -> RunRow {
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_one(sc, spec, cols, seed, i)
+    }));
+    r.unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown payload".into());
+        let d = draw(sc, spec, seed, i);
+        RunRow {
+            index: i,
+            seed: d.seed,
+            drawn: drawn_values(&d),
+            success: false,
+            metrics: vec![None; cols.metrics.len()],
+            reason: format!("panic: {msg}"),
+        }
+    })
 }

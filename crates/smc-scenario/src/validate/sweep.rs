@@ -3,44 +3,11 @@
 //! Every range is `[lo, hi]` with `lo ≤ hi`, drawn uniformly per run. The table is optional;
 //! `smc run` ignores it, `smc sweep` draws from it (a scenario without it gives identical runs).
 
-use crate::scenario::raw::RawSweep;
-use crate::scenario::{PlantSpec, ScenarioError, SimulationSpec, Source, UncertaintySpec};
-
-/// Default success threshold on ‖z‖ (the `convergence_time_1e-2` metric of `smc run`).
-pub const DEFAULT_SUCCESS_NORM: f64 = 1e-2;
-
-/// What a sweep draws per run (the checked `[sweep]` table).
-#[derive(Clone, Debug, PartialEq)]
-pub struct SweepSpec {
-    /// Box of initial states: (lower corner, upper corner), each of length n.
-    pub initial_state: Option<(Vec<f64>, Vec<f64>)>,
-    /// Range of the factor on the uncertainty amplitude (`uncertainty.scale` is multiplied).
-    pub uncertainty_scale: Option<(f64, f64)>,
-    /// Range of the factor k on the time argument of d: d(t, z, u, s) → d(k t, z, u, s).
-    pub disturbance_frequency_scale: Option<(f64, f64)>,
-    /// Standard deviation of white Gaussian noise on the measured z (0: none).
-    pub measurement_noise_std: f64,
-    /// Range of the sample period Ts (sampled-data mode).
-    pub ts: Option<(f64, f64)>,
-    /// Relative parameter mismatch x ≥ 0: truth parameter = nominal·(1 + x·U(−1, 1)).
-    pub parameter_mismatch: f64,
-    /// A run succeeds when it completes and ‖z‖ stays below this from some time on.
-    pub success_norm: f64,
-}
-
-impl Default for SweepSpec {
-    fn default() -> Self {
-        Self {
-            initial_state: None,
-            uncertainty_scale: None,
-            disturbance_frequency_scale: None,
-            measurement_noise_std: 0.0,
-            ts: None,
-            parameter_mismatch: 0.0,
-            success_norm: DEFAULT_SUCCESS_NORM,
-        }
-    }
-}
+use crate::raw::RawSweep;
+use crate::spec::{
+    PlantSpec, ScenarioError, SimulationSpec, Source, SweepSpec, UncertaintySpec,
+    DEFAULT_SUCCESS_NORM,
+};
 
 fn range(
     src: &Source,

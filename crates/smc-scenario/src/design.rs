@@ -1,0 +1,318 @@
+//! The design analysis of a scenario as a value: Assumptions 1–3, the conditioning of QB*,
+//! Theorem 1 (from [`smc_surface::theorem1`], the one owner of that theorem) and the gain
+//! conditions of the chosen law. `smc check` renders a [`DesignReport`]; other front ends can
+//! read its fields.
+
+use smc_linalg::{controllability, input_rank, Tolerance};
+use smc_surface::theorem1::{self, Theorem1Report};
+
+use crate::build::{self, dmat, pair};
+use crate::spec::{ControllerSpec, Scenario, ScenarioError, SurfaceSpec};
+
+/// Relative asymmetry below which Theorem 1's matrices count as symmetric.
+pub const SYMMETRY_TOL: f64 = 1e-9;
+
+/// QB* (or GB* for TSMC-LMI) counts as well conditioned below this 2-norm condition number.
+pub const MAX_CONDITION: f64 = 1e8;
+
+/// One line of a report section.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Item {
+    /// Information (numbers, what is not checked and why).
+    Info(String),
+    /// A condition with its verdict.
+    Condition {
+        /// Whether it holds.
+        pass: bool,
+        /// The condition with its numbers.
+        text: String,
+    },
+}
+
+/// A titled group of items (one assumption, one theorem, the law's conditions).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Section {
+    /// The title, e.g. "Assumption 2 (rank B = m)".
+    pub title: String,
+    /// Its lines in order.
+    pub items: Vec<Item>,
+}
+
+impl Section {
+    fn new(title: impl Into<String>) -> Self {
+        Self {
+            title: title.into(),
+            items: Vec::new(),
+        }
+    }
+    fn info(&mut self, s: impl Into<String>) {
+        self.items.push(Item::Info(s.into()));
+    }
+    fn cond(&mut self, pass: bool, s: impl Into<String>) {
+        self.items.push(Item::Condition {
+            pass,
+            text: s.into(),
+        });
+    }
+}
+
+/// The whole design analysis of a scenario.
+#[derive(Clone, Debug)]
+pub struct DesignReport {
+    /// Scenario, file, plant and its dimensions in one line.
+    pub header: String,
+    /// The sections in the order of the paper.
+    pub sections: Vec<Section>,
+    /// ‖QB*‖₂ (for TSMC-LMI ‖GB*‖₂), eq. (26), (28).
+    pub qb_norm: f64,
+    /// cond₂(QB*) (for TSMC-LMI cond₂(GB*)).
+    pub qb_condition: f64,
+    /// Theorem 1's analysis when the surface is the nonlinear one of eq. (9).
+    pub theorem1: Option<Theorem1Report<f64>>,
+    /// The finite-time bound t_f − t_0 of eq. (24) from z1(0), when it is defined.
+    pub finite_time_bound: Option<f64>,
+}
+
+impl DesignReport {
+    /// The number of failed conditions.
+    pub fn failed(&self) -> usize {
+        self.sections
+            .iter()
+            .flat_map(|s| &s.items)
+            .filter(|i| matches!(i, Item::Condition { pass: false, .. }))
+            .count()
+    }
+}
+
+/// Analyses a checked scenario. Errors are bad input at a key (e.g. an SMC-NDO observer whose
+/// eigenvalues cannot be computed); a condition that fails is a failed [`Item::Condition`].
+pub fn design_report(sc: &Scenario) -> Result<DesignReport, ScenarioError> {
+    let header = format!(
+        "scenario {} ({}), plant {}, n = {}, m = {}",
+        sc.name,
+        sc.source.file.display(),
+        sc.plant.name(),
+        sc.n,
+        sc.m
+    );
+    let (a, b) = pair(sc)?;
+    let mut sections = assumptions(sc, &a, &b)?;
+
+    let what = if matches!(sc.controller, ControllerSpec::TsmcLmi { .. }) {
+        "GB*"
+    } else {
+        "QB*"
+    };
+    let mut s = Section::new(format!("Regular form and {what} (eq. 7, 26)"));
+    let (controller, qb_norm, qb_condition) = build::build_controller(sc)?;
+    drop(controller);
+    s.info(format!(
+        "    ‖{what}‖₂ = {qb_norm:.6}, cond₂({what}) = {qb_condition:.6e}"
+    ));
+    s.cond(
+        qb_condition < MAX_CONDITION,
+        format!("{what} invertible and well conditioned (cond₂ < {MAX_CONDITION:e})"),
+    );
+    sections.push(s);
+
+    let (t1, theorem1, finite_time_bound) = theorem1_section(sc, &a)?;
+    sections.push(t1);
+    sections.push(law_section(sc, &a, &b)?);
+    Ok(DesignReport {
+        header,
+        sections,
+        qb_norm,
+        qb_condition,
+        theorem1,
+        finite_time_bound,
+    })
+}
+
+fn assumptions(
+    sc: &Scenario,
+    a: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+) -> Result<Vec<Section>, ScenarioError> {
+    let lin = |e: smc_linalg::LinalgError| sc.source.invalid("plant", e.to_string());
+    let mut s1 = Section::new("Assumption 1 (controllability of (A, B), PBH test per eigenvalue)");
+    let ctrb = controllability(a, b, Tolerance::Auto).map_err(lin)?;
+    for line in ctrb.summary().lines() {
+        s1.info(format!("    {line}"));
+    }
+    s1.cond(ctrb.is_controllable(), "(A, B) completely controllable");
+
+    let mut s2 = Section::new("Assumption 2 (rank B = m)");
+    let rank = input_rank(b, Tolerance::Auto).map_err(lin)?;
+    s2.info(format!("    {rank}"));
+    s2.cond(rank.is_full_rank(), format!("rank B = {}", sc.m));
+
+    let mut s3 = Section::new("Assumption 3 (matched uncertainty)");
+    s3.cond(
+        true,
+        "d(z, u, t) enters as B*(u + d), eq. (5): matched by construction of the plant model",
+    );
+    Ok(vec![s1, s2, s3])
+}
+
+type Theorem1Part = (Section, Option<Theorem1Report<f64>>, Option<f64>);
+
+/// Theorem 1 by `smc_surface::theorem1::analyze`: every condition it reports (α, χ, η, θ and
+/// the symmetry the paper asks of E, A12Λ, A12Γ) and the bound (24).
+fn theorem1_section(
+    sc: &Scenario,
+    a_star: &nalgebra::DMatrix<f64>,
+) -> Result<Theorem1Part, ScenarioError> {
+    let mut s = Section::new("Theorem 1 (finite-time convergence on s = 0, eq. 12–13, 24)");
+    let p = sc.n - sc.m;
+    let a11 = a_star.view((0, 0), (p, p)).into_owned();
+    let a12 = a_star.view((0, p), (p, sc.m)).into_owned();
+    let surf_err = |e: smc_surface::SurfaceError| sc.source.invalid("surface", e.to_string());
+    let SurfaceSpec::Nonlinear {
+        upsilon,
+        lambda,
+        gamma,
+        alpha,
+        ..
+    } = &sc.surface
+    else {
+        let Some(upsilon) = sc.surface.upsilon() else {
+            s.info("    integral sliding variable s = Gz − w of tsmc-lmi: Theorem 1 does not apply; on s = 0 the LMI gain gives ‖z‖ decay at the LMI rate");
+            return Ok((s, None, None));
+        };
+        // A linear surface: Theorem 1's χ alone (Λ = Γ = 0) decides asymptotic sliding motion.
+        let zero = nalgebra::DMatrix::zeros(sc.m, p);
+        let r = theorem1::analyze(&a11, &a12, &dmat(upsilon), &zero, &zero, 0.5, SYMMETRY_TOL)
+            .map_err(surf_err)?;
+        s.info("    linear surface s = Qz: Theorem 1 does not apply (no finite-time term); on s = 0, ż1 = E z1");
+        s.cond(
+            r.chi > 0.0,
+            format!(
+                "asymptotic: λ_max(E + Eᵀ) = {:.6} < 0 (E = A11 − A12Υ)",
+                -r.chi
+            ),
+        );
+        return Ok((s, None, None));
+    };
+    let r = theorem1::analyze(
+        &a11,
+        &a12,
+        &dmat(upsilon),
+        &dmat(lambda),
+        &dmat(gamma),
+        *alpha,
+        SYMMETRY_TOL,
+    )
+    .map_err(surf_err)?;
+    s.cond(
+        r.chi > 0.0,
+        format!("(12) λ_max(E + Eᵀ) = −χ < 0: χ = {:.6}", r.chi),
+    );
+    s.cond(
+        r.eta > 0.0,
+        format!("(13) λ_min(A12 Λ) = η > 0: η = {:.6}", r.eta),
+    );
+    s.cond(
+        r.theta > 0.0,
+        format!("(13) λ_min(A12 Γ) = θ > 0: θ = {:.6}", r.theta),
+    );
+    for c in &r.symmetry {
+        s.cond(
+            c.symmetric,
+            format!(
+                "{} symmetric (the paper's requirement): ‖X − Xᵀ‖_F/‖X‖_F = {:.3e} ≤ {SYMMETRY_TOL:e}",
+                c.name, c.asymmetry
+            ),
+        );
+    }
+    let z1_0 = &sc.simulation.initial_state[..p];
+    let z1_0_norm = smc_core::norm(z1_0);
+    s.info(format!(
+        "    γ = (α + 1)/2 = {:.4}, ‖z1(0)‖ = {:.6}",
+        0.5 * (alpha + 1.0),
+        z1_0_norm
+    ));
+    let bound = r.finite_time_bound(0.0, z1_0, z1_0_norm).ok();
+    match bound {
+        Some(t) => s.info(format!(
+            "    finite-time bound (24): t_f − t_0 ≤ {t:.6} s after s = 0 is reached"
+        )),
+        None => {
+            s.info("    finite-time bound (24): undefined (it needs η > 0 and χ + 2θ‖z1(0)‖ > 0)")
+        }
+    }
+    Ok((s, Some(r), bound))
+}
+
+/// The gain conditions of the chosen law.
+fn law_section(
+    sc: &Scenario,
+    a: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+) -> Result<Section, ScenarioError> {
+    let mut r = Section::new(format!(
+        "Gain conditions of the law `{}`",
+        sc.controller.law()
+    ));
+    match &sc.controller {
+        ControllerSpec::PaperAsta { k1, k2, k3, delta, .. } => {
+            r.cond(
+                *k1 > 0.0 && *k2 > 0.0 && *k3 > 0.0 && *delta > 0.0,
+                format!("Theorem 2: k1 = {k1}, k2 = {k2}, k3 = {k3}, δ = {delta} all > 0 ⇒ V̇2 ≤ −½(k1‖ξ1‖ + k3‖ξ1‖²), eq. (38)"),
+            );
+            r.info("    (requires Assumption 4, ‖d‖ ≤ κ‖s‖^(1/2), eq. (25), with κ unknown)");
+        }
+        ControllerSpec::Sta { k1, k2, lipschitz } => match lipschitz {
+            Some(l) => {
+                let rep = smc_control::SuperTwistingGains { k1: *k1, k2: *k2 }
+                    .check(*l)
+                    .map_err(|e| sc.source.invalid("controller.lipschitz", e.to_string()))?;
+                r.cond(
+                    rep.pass,
+                    format!(
+                        "Moreno–Osorio: k2 = {k2} > L + 2L²/k1² = {:.6} (L = {l}); k1_min = {:.6}, γ = {:.6}",
+                        rep.k2_min, rep.k1_min, rep.gamma
+                    ),
+                );
+            }
+            None => r.info("    no `lipschitz` bound given: the Moreno–Osorio condition k2 > L + 2L²/k1² is not checked"),
+        },
+        ControllerSpec::FirstOrder { k, .. } => {
+            r.info(format!("    reaching condition K = {k} ≥ ‖QB* d‖∞ + η needs a bound on d (not known here): not checked"));
+        }
+        ControllerSpec::Msta { .. } => {
+            r.info("    Nagesh–Edwards: V decreases when ‖QB* d‖ ≤ c‖s‖^(1/2) with c < k1 (bound on d not known here): not checked");
+        }
+        ControllerSpec::ShtesselAsta { .. } => {
+            r.info("    Shtessel–Taleb–Plestan: adaptive gains, no a-priori bound needed; not checked");
+        }
+        ControllerSpec::TsmcLmi { d_bar, decay, .. } => {
+            if let Some(p) = build::tsmc_params(sc, a) {
+                let model = build::build_model(sc)?;
+                match smc_compare::TsmcLmi::new(model, p) {
+                    Ok(c) => {
+                        let mg = &c.design().margins;
+                        r.cond(
+                            mg.feasible(),
+                            format!(
+                                "decay-rate LMI (a = {decay:.6}): λ_max(AX + XAᵀ + BY + YᵀBᵀ + 2aX) = {:.3e} < 0, λ_min(X) = {:.3e} > 0, abscissa(A + BF) = {:.6}",
+                                mg.lmi_max_eig, mg.x_min_eig, mg.closed_loop_abscissa
+                            ),
+                        );
+                    }
+                    Err(e) => r.cond(false, format!("decay-rate LMI: {e}")),
+                }
+            }
+            r.info(format!("    s stays 0 only while ‖d‖ ≤ d̄ = {d_bar} (an a-priori bound the paper's law does not need): not checked"));
+        }
+        ControllerSpec::SmcNdo { epsilon, .. } => {
+            let p = build::ndo_params(sc, b)?;
+            let abscissa = build::ndo_observer_abscissa(sc, &p, b)?;
+            r.cond(
+                abscissa < 0.0,
+                format!("observer error d̃' = −LB d̃ + ḋ: max Re λ(−LB) = {abscissa:.6} < 0"),
+            );
+            r.info(format!("    switching gain ε = {epsilon} must dominate ‖QB* d̃‖ (observer error): not checked"));
+        }
+    }
+    Ok(r)
+}

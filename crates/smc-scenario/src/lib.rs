@@ -1,0 +1,69 @@
+//! # smc-scenario
+//!
+//! The experiment layer of the `smc` workspace as a library: everything between a scenario file
+//! and a [`smc_sim::SimOutcome`], without any application dependency (no command-line parser,
+//! no plotting, no progress bars), so that a notebook binding, a GUI or a job scheduler can
+//! call it directly.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`raw`] | the file's schema as serde structs (`deny_unknown_fields`) |
+//! | [`spec`] | the checked types ([`Scenario`]) and diagnostics (file:line:col + dotted key) |
+//! | `validate` | raw → checked, one function per table (private; [`parse`] calls it) |
+//! | [`build`] | checked scenario → library objects (plant, surface, law, controller) |
+//! | [`design`] | the design analysis of `smc check` as a value ([`design::DesignReport`]) |
+//! | [`run`] | simulator options and one simulation with the scenario's integrator |
+//! | [`sweep`] | the Monte Carlo engine: seeded draws, `run_one`, summary statistics |
+//!
+//! Module dependencies point one way: `spec ← validate ← build ← {design, sweep}`.
+//!
+//! ```no_run
+//! let sc = smc_scenario::load(std::path::Path::new("examples/scenarios/lorenz.toml"))?;
+//! let built = smc_scenario::build::build(&sc)?;
+//! let opts = smc_scenario::run::sim_options(&sc);
+//! let out = smc_scenario::run::simulate(&sc, built.plant, built.controller, &opts, &mut |_| {})?;
+//! println!("‖z(T)‖ = {:e}", out.metrics.final_norm_z);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![forbid(unsafe_code)]
+
+pub mod build;
+pub mod design;
+mod locate;
+pub mod raw;
+pub mod run;
+pub mod spec;
+pub mod sweep;
+mod validate;
+
+#[cfg(test)]
+mod tests;
+
+use std::path::Path;
+
+pub use locate::LineCol;
+pub use spec::{Diagnostic, Scenario, ScenarioError, Source};
+
+/// Reads and checks a scenario file: [`parse`] of its text.
+pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    parse(path, &text)
+}
+
+/// Parses and checks scenario text (`file` is only used in messages): the TOML schema, every
+/// range, shape and cross-key rule, then Assumptions 1–2 of the paper on the plant's
+/// (A*, B*). Every error is a [`ScenarioError`] at the dotted key with its file position.
+pub fn parse(file: &Path, text: &str) -> Result<Scenario, ScenarioError> {
+    let source = Source {
+        file: file.to_path_buf(),
+        text: text.to_owned(),
+    };
+    let raw: raw::RawScenario =
+        toml::from_str(text).map_err(|e| locate::syntax_error(&source, &e))?;
+    let sc = validate::validate(raw, source)?;
+    build::check_assumptions(&sc)?;
+    Ok(sc)
+}

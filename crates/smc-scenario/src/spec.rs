@@ -1,0 +1,603 @@
+//! The checked scenario: every type that [`crate::parse`] produces, and the diagnostics that
+//! point at a key of the file (file:line:col + dotted key).
+//!
+//! These types carry no behaviour beyond small accessors: validation lives in
+//! `crate::validate`, the translation into library objects in [`crate::build`].
+
+use std::fmt;
+use std::path::PathBuf;
+
+use crate::locate::{locate, LineCol};
+
+/// Where a problem is: the file, the dotted key and, when known, line and column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Dotted key path, e.g. `controller.k1` or `plant.a[1][0]` (empty for file-level errors).
+    pub key: String,
+    /// Position of the key in the file, when the parser knows it.
+    pub pos: Option<LineCol>,
+    /// What is wrong, with the offending numbers.
+    pub message: String,
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(p) = self.pos {
+            write!(f, ":{p}")?;
+        }
+        if !self.key.is_empty() {
+            write!(f, ": key `{}`", self.key)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+/// Everything that can be wrong with a scenario file: bad input, exit code 2.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{}: cannot read scenario file: {source}", file.display())]
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The TOML does not parse or does not match the schema (unknown key, wrong type, …).
+    #[error("{0}")]
+    Syntax(Diagnostic),
+    /// A value is out of range, a shape is wrong, or the library rejected the design.
+    #[error("{0}")]
+    Invalid(Diagnostic),
+}
+
+impl ScenarioError {
+    /// The diagnostic, when the error has one.
+    pub fn diagnostic(&self) -> Option<&Diagnostic> {
+        match self {
+            Self::Io { .. } => None,
+            Self::Syntax(d) | Self::Invalid(d) => Some(d),
+        }
+    }
+}
+
+/// The source text of a scenario, kept so later stages can point at keys.
+#[derive(Clone, Debug)]
+pub struct Source {
+    /// The file name as given.
+    pub file: PathBuf,
+    /// Its contents.
+    pub text: String,
+}
+
+impl Source {
+    /// A validation error at `key`, located in the text when possible.
+    pub fn invalid(&self, key: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+        let key = key.into();
+        let pos = locate(&self.text, &key);
+        ScenarioError::Invalid(Diagnostic {
+            file: self.file.clone(),
+            key,
+            pos,
+            message: message.into(),
+        })
+    }
+}
+
+/// A dense real matrix, row-major, with checked shape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mat {
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+    /// Entries, row-major.
+    pub data: Vec<f64>,
+}
+
+impl Mat {
+    /// Entry (i, j).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.data[i * self.cols + j]
+    }
+    /// The entries column-major (nalgebra's layout).
+    pub fn col_major(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.data.len());
+        for j in 0..self.cols {
+            for i in 0..self.rows {
+                out.push(self.get(i, j));
+            }
+        }
+        out
+    }
+    /// Builds from rows (no checks; used for constants).
+    pub fn from_rows(rows: &[&[f64]]) -> Self {
+        let r = rows.len();
+        let c = rows.first().map_or(0, |x| x.len());
+        Self {
+            rows: r,
+            cols: c,
+            data: rows.iter().flat_map(|x| x.iter().copied()).collect(),
+        }
+    }
+}
+
+/// The known nonlinearity f(z, t) of a matrix-given plant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Nonlinearity {
+    /// f = 0.
+    None,
+    /// f = [−z1 z3, z1 z2] (the Lorenz/Chen bilinear terms; n = 3, m = 2).
+    Lorenz,
+}
+
+/// The plant (truth model without uncertainty).
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlantSpec {
+    /// Duffing–Holmes, eq. (39)–(40).
+    Duffing {
+        /// c1.
+        c1: f64,
+        /// c2.
+        c2: f64,
+        /// l.
+        l: f64,
+        /// ω.
+        omega: f64,
+    },
+    /// Lorenz, eq. (41)–(42).
+    Lorenz {
+        /// a.
+        a: f64,
+        /// b.
+        b: f64,
+        /// c.
+        c: f64,
+    },
+    /// Chen's system (Chen & Ueta 1999), `smc_plant::systems::chen`.
+    Chen {
+        /// a.
+        a: f64,
+        /// b.
+        b: f64,
+        /// c.
+        c: f64,
+    },
+    /// Rössler's hyperchaotic system (n = 4, m = 2), `smc_plant::systems::hyper_rossler`.
+    HyperRossler {
+        /// a.
+        a: f64,
+        /// b.
+        b: f64,
+        /// c.
+        c: f64,
+        /// d.
+        d: f64,
+    },
+    /// ż = A z + B (f(z,t) + u + d).
+    Linear {
+        /// A, n×n.
+        a: Mat,
+        /// B, n×m.
+        b: Mat,
+        /// f.
+        nonlinearity: Nonlinearity,
+    },
+}
+
+impl PlantSpec {
+    /// The paper's Duffing–Holmes parameters (Section IV-A).
+    pub const fn paper_duffing() -> Self {
+        Self::Duffing {
+            c1: -1.0,
+            c2: 0.073,
+            l: 3.97,
+            omega: 0.68,
+        }
+    }
+    /// The paper's Lorenz parameters (Section IV-B).
+    pub const fn paper_lorenz() -> Self {
+        Self::Lorenz {
+            a: 8.0,
+            b: 60.0,
+            c: 10.0 / 3.0,
+        }
+    }
+    /// (n, m).
+    pub fn dims(&self) -> (usize, usize) {
+        match self {
+            Self::Duffing { .. } => (2, 1),
+            Self::Lorenz { .. } | Self::Chen { .. } => (3, 2),
+            Self::HyperRossler { .. } => (4, 2),
+            Self::Linear { a, b, .. } => (a.rows, b.cols),
+        }
+    }
+    /// Short name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Duffing { .. } => "duffing",
+            Self::Lorenz { .. } => "lorenz",
+            Self::Chen { .. } => "chen",
+            Self::HyperRossler { .. } => "hyper-rossler",
+            Self::Linear { .. } => "linear",
+        }
+    }
+}
+
+/// The lumped matched uncertainty d(z, u, t) of eq. (3).
+#[derive(Clone, Debug, PartialEq)]
+pub enum UncertaintySpec {
+    /// d = 0.
+    None,
+    /// The named system's documented d, times `scale` (every term, the `u` terms included):
+    /// the paper's d (Section IV) for duffing and lorenz, the demonstration uncertainty of
+    /// `smc_plant::systems::{chen, hyper_rossler}` for those.
+    Paper {
+        /// Multiplier.
+        scale: f64,
+    },
+}
+
+/// Which Jacobian the equivalent control uses: the exact derivative of eq. (9), or the
+/// paper's factor of eq. (26)/(31), which is exact only when z1 is a scalar.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JacobianKind {
+    /// ∂/∂z1 of ‖z1‖^(α−1) z1 exactly: ‖z1‖^(α−1)(I + (α−1) ẑẑᵀ).
+    Exact,
+    /// The paper's α‖z1‖^(α−1) I of eq. (26)/(31) (exact only for n − m = 1).
+    Paper,
+}
+
+/// The sliding surface.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SurfaceSpec {
+    /// s = Q z with Q = [Υ I].
+    Linear {
+        /// Υ, m×(n−m).
+        upsilon: Mat,
+    },
+    /// s = Q z + (Λ‖z1‖^(α−1) + Γ‖z1(0)‖) z1, eq. (9).
+    Nonlinear {
+        /// Υ, m×(n−m).
+        upsilon: Mat,
+        /// Λ, m×(n−m).
+        lambda: Mat,
+        /// Γ, m×(n−m).
+        gamma: Mat,
+        /// α ∈ (0, 1).
+        alpha: f64,
+        /// Jacobian form.
+        jacobian: JacobianKind,
+    },
+    /// The integral-type sliding variable `s = G z − w` that the `tsmc-lmi` law defines
+    /// itself (`G` is `controller.g`); the file has no `[surface]`.
+    Integral,
+}
+
+impl SurfaceSpec {
+    /// Υ (none for the integral surface of `tsmc-lmi`).
+    pub fn upsilon(&self) -> Option<&Mat> {
+        match self {
+            Self::Linear { upsilon } | Self::Nonlinear { upsilon, .. } => Some(upsilon),
+            Self::Integral => None,
+        }
+    }
+}
+
+/// The switching function of the comparison laws (`smc_compare::Switching`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SwitchingSpec {
+    /// Componentwise sgn(s_i), sgn(0) = 0.
+    Sign,
+    /// Componentwise sat(s_i/φ).
+    Sat {
+        /// φ > 0.
+        phi: f64,
+    },
+}
+
+/// The rate target `ln(100)/(T/2)` (`smc_compare::rate_target`) that the comparison laws'
+/// default gains follow, with `T` the file's `simulation.t_final`.
+pub fn default_rate(t_final: f64) -> f64 {
+    if t_final.is_finite() && t_final > 0.0 {
+        100f64.ln() / (0.5 * t_final)
+    } else {
+        1.0
+    }
+}
+
+/// The feedback law and its gains (validated where the range is known without the plant).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControllerSpec {
+    /// Eq. (26)–(28).
+    PaperAsta {
+        /// k1.
+        k1: f64,
+        /// k2.
+        k2: f64,
+        /// k3.
+        k3: f64,
+        /// δ.
+        delta: f64,
+        /// κ̂(0).
+        kappa0: f64,
+        /// Adaptation freezes while ‖s‖ < dead_zone (0 = off).
+        dead_zone: f64,
+        /// Leakage rate (0 = off).
+        leakage: f64,
+        /// Leakage target (None = κ̂(0)).
+        leakage_target: Option<f64>,
+        /// Upper clip of κ̂ (∞ = off).
+        kappa_max: f64,
+    },
+    /// Equivalent control + k ψ(s) + k_lin s with ψ = sgn, sat(·/φ) or tanh(·/φ).
+    FirstOrder {
+        /// "smc-sign", "smc-sat" or "smc-tanh".
+        law: &'static str,
+        /// k.
+        k: f64,
+        /// φ (1 for sign, unused).
+        phi: f64,
+        /// k_lin.
+        k_lin: f64,
+    },
+    /// Levant STA.
+    Sta {
+        /// k1.
+        k1: f64,
+        /// k2.
+        k2: f64,
+        /// L for the gain check.
+        lipschitz: Option<f64>,
+    },
+    /// Nagesh–Edwards multivariable STA.
+    Msta {
+        /// k1.
+        k1: f64,
+        /// k2.
+        k2: f64,
+        /// k3.
+        k3: f64,
+    },
+    /// TSMC-LMI, a RECONSTRUCTION of the paper's ref. \[22\] (`smc_compare::TsmcLmi`). Defaults
+    /// (applied at validation, from the file's `t_final` T; `--t-final` does not change them):
+    /// `decay = ln(100)/(T/2)`, `riccati_q = I`, `riccati_r = I`, `cnf_beta = 1`,
+    /// `cnf_gamma = 1`, `output = I_n`, `g = (BᵀB)⁻¹Bᵀ`, `k1 = decay`, `k2 = 1`,
+    /// `power = 0.5`, `eta = 0.1`, `switching = sign`; `d_bar` has no default.
+    TsmcLmi {
+        /// LMI decay rate a ≥ 0.
+        decay: f64,
+        /// Riccati weights (Q, R); None = (I, I).
+        riccati: Option<(Mat, Mat)>,
+        /// CNF β ≥ 0.
+        cnf_beta: f64,
+        /// CNF γ_ρ > 0.
+        cnf_gamma: f64,
+        /// C (p×n); None = I_n.
+        output: Option<Mat>,
+        /// G (m×n); None = (BᵀB)⁻¹Bᵀ.
+        g: Option<Mat>,
+        /// k1 ≥ 0.
+        k1: f64,
+        /// k2 ≥ 0.
+        k2: f64,
+        /// γ_t ∈ (0, 1).
+        power: f64,
+        /// d̄ ≥ 0.
+        d_bar: f64,
+        /// η > 0.
+        eta: f64,
+        /// Switching function.
+        switching: SwitchingSpec,
+    },
+    /// SMC-NDO, a RECONSTRUCTION of the paper's ref. \[28\] (`smc_compare::SmcNdo`) over the
+    /// linear surface s = Q z of `[surface]`. Defaults: `k = ln(100)/(T/2)` (T the file's
+    /// `t_final`), `epsilon = 1`, `observer_rate = 10 k`, `d_hat0 = 0`, `switching = sign`.
+    SmcNdo {
+        /// k ≥ 0.
+        k: f64,
+        /// ε ≥ 0.
+        epsilon: f64,
+        /// Switching function.
+        switching: SwitchingSpec,
+        /// Observer gain: `Ok(ℓ)` for L = ℓ(BᵀB)⁻¹Bᵀ, `Err(L)` for a full m×n matrix.
+        observer: Result<f64, Mat>,
+        /// d̂(0) (length m).
+        d_hat0: Vec<f64>,
+    },
+    /// Shtessel adaptive STA.
+    ShtesselAsta {
+        /// α(0).
+        alpha0: f64,
+        /// ω1.
+        omega1: f64,
+        /// γ1.
+        gamma1: f64,
+        /// μ.
+        mu: f64,
+        /// α_m.
+        alpha_min: f64,
+        /// η.
+        eta: f64,
+        /// ε.
+        epsilon: f64,
+        /// λ.
+        lambda: f64,
+    },
+}
+
+impl ControllerSpec {
+    /// The `law` string of the file.
+    pub fn law(&self) -> &'static str {
+        match self {
+            Self::PaperAsta { .. } => "paper-asta",
+            Self::FirstOrder { law, .. } => law,
+            Self::Sta { .. } => "sta",
+            Self::Msta { .. } => "msta",
+            Self::ShtesselAsta { .. } => "shtessel-asta",
+            Self::TsmcLmi { .. } => "tsmc-lmi",
+            Self::SmcNdo { .. } => "smc-ndo",
+        }
+    }
+}
+
+/// Actuator saturation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatorSpec {
+    /// |u_i| ≤ u_max.
+    pub u_max: f64,
+    /// Conditional integration of σ/v while saturated.
+    pub conditional_anti_windup: bool,
+    /// Freeze adaptive gains while saturated.
+    pub freeze_adaptation: bool,
+}
+
+/// The ODE integrator.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IntegratorSpec {
+    /// Explicit Euler with step h.
+    Euler {
+        /// h.
+        h: f64,
+    },
+    /// RK4 with step h.
+    Rk4 {
+        /// h.
+        h: f64,
+    },
+    /// Dormand–Prince 5(4).
+    Dopri5 {
+        /// rtol.
+        rtol: f64,
+        /// atol.
+        atol: f64,
+        /// Initial step (None: automatic).
+        h0: Option<f64>,
+        /// Minimum step.
+        h_min: f64,
+        /// Maximum step.
+        h_max: f64,
+        /// Step budget.
+        max_steps: u64,
+    },
+}
+
+impl IntegratorSpec {
+    /// Short name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Euler { .. } => "euler",
+            Self::Rk4 { .. } => "rk4",
+            Self::Dopri5 { .. } => "dopri5",
+        }
+    }
+}
+
+/// Continuous-time or sampled-data (zero-order hold) control.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// u evaluated at every RHS call; controller memory integrated with the plant.
+    Continuous,
+    /// u computed every `ts` seconds and held; memory advanced once per sample.
+    Sampled {
+        /// Sample period.
+        ts: f64,
+    },
+}
+
+/// Horizon, output grid and initial condition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulationSpec {
+    /// Mode.
+    pub mode: Mode,
+    /// Final time.
+    pub t_final: f64,
+    /// Output grid spacing.
+    pub dt_out: f64,
+    /// z(0).
+    pub initial_state: Vec<f64>,
+    /// Divergence bound on ‖z‖.
+    pub divergence_bound: f64,
+}
+
+/// A checked scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Name for reports.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// n, number of states.
+    pub n: usize,
+    /// m, number of inputs.
+    pub m: usize,
+    /// Plant.
+    pub plant: PlantSpec,
+    /// Uncertainty.
+    pub uncertainty: UncertaintySpec,
+    /// Surface.
+    pub surface: SurfaceSpec,
+    /// Controller.
+    pub controller: ControllerSpec,
+    /// Actuator saturation (None: unsaturated, as in the paper).
+    pub actuator: Option<ActuatorSpec>,
+    /// Integrator.
+    pub integrator: IntegratorSpec,
+    /// Simulation.
+    pub simulation: SimulationSpec,
+    /// `[sweep]`: what `smc sweep` randomizes (None: nothing).
+    pub sweep: Option<SweepSpec>,
+    /// The text it came from.
+    pub source: Source,
+}
+
+/// Default RK4 step when `[integrator]` is absent.
+pub const DEFAULT_H: f64 = 1e-4;
+/// Default divergence bound on ‖z‖.
+pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e6;
+/// Default number of output intervals when `dt_out` is absent.
+pub const DEFAULT_OUTPUT_POINTS: f64 = 2000.0;
+
+/// Most fixed steps a scenario may ask for (t_final/h): beyond this a run would take hours to
+/// days, which is a mistyped `h` rather than a plan (`smc run --t-final` may still go further).
+pub const MAX_FIXED_STEPS: f64 = 1e10;
+
+/// Default success threshold on ‖z‖ (the `convergence_time_1e-2` metric of `smc run`).
+pub const DEFAULT_SUCCESS_NORM: f64 = 1e-2;
+
+/// What a sweep draws per run (the checked `[sweep]` table).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSpec {
+    /// Box of initial states: (lower corner, upper corner), each of length n.
+    pub initial_state: Option<(Vec<f64>, Vec<f64>)>,
+    /// Range of the factor on the uncertainty amplitude (`uncertainty.scale` is multiplied).
+    pub uncertainty_scale: Option<(f64, f64)>,
+    /// Range of the factor k on the time argument of d: d(t, z, u, s) → d(k t, z, u, s).
+    pub disturbance_frequency_scale: Option<(f64, f64)>,
+    /// Standard deviation of white Gaussian noise on the measured z (0: none).
+    pub measurement_noise_std: f64,
+    /// Range of the sample period Ts (sampled-data mode).
+    pub ts: Option<(f64, f64)>,
+    /// Relative parameter mismatch x ≥ 0: truth parameter = nominal·(1 + x·U(−1, 1)).
+    pub parameter_mismatch: f64,
+    /// A run succeeds when it completes and ‖z‖ stays below this from some time on.
+    pub success_norm: f64,
+}
+
+impl Default for SweepSpec {
+    fn default() -> Self {
+        Self {
+            initial_state: None,
+            uncertainty_scale: None,
+            disturbance_frequency_scale: None,
+            measurement_noise_std: 0.0,
+            ts: None,
+            parameter_mismatch: 0.0,
+            success_norm: DEFAULT_SUCCESS_NORM,
+        }
+    }
+}

@@ -1,0 +1,169 @@
+//! Validation: raw (serde) tables → the checked types of [`crate::spec`], one function per
+//! table. Checks ranges, shapes and cross-key rules, and reports each problem at its dotted key
+//! with the file position. Assumptions 1–2 (which need the plant's (A*, B*)) are checked by
+//! the builder afterwards ([`crate::build::check_assumptions`]), so this module does not depend
+//! on it.
+
+mod controller;
+mod plant;
+mod simulation;
+mod surface;
+mod sweep;
+
+use crate::raw::{RawMatrix, RawScenario};
+use crate::spec::{Mat, Scenario, ScenarioError, Source};
+
+pub(crate) use sweep::validate_spec;
+
+struct V<'a> {
+    src: &'a Source,
+}
+
+impl V<'_> {
+    fn finite(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self
+                .src
+                .invalid(key, format!("must be a finite number, got {x}")))
+        }
+    }
+    fn positive(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        let x = self.finite(key, x)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.src.invalid(key, format!("must be > 0, got {x}")))
+        }
+    }
+    fn nonneg(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
+        let x = self.finite(key, x)?;
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.src.invalid(key, format!("must be >= 0, got {x}")))
+        }
+    }
+    fn opt_finite(&self, key: &str, x: Option<f64>, default: f64) -> Result<f64, ScenarioError> {
+        x.map_or(Ok(default), |x| self.finite(key, x))
+    }
+    fn opt_positive(&self, key: &str, x: Option<f64>, default: f64) -> Result<f64, ScenarioError> {
+        x.map_or(Ok(default), |x| self.positive(key, x))
+    }
+    fn opt_nonneg(&self, key: &str, x: Option<f64>, default: f64) -> Result<f64, ScenarioError> {
+        x.map_or(Ok(default), |x| self.nonneg(key, x))
+    }
+    /// A matrix of exactly `rows`×`cols` (`None` = any size, fixed by the first row).
+    fn matrix(
+        &self,
+        key: &str,
+        m: &RawMatrix,
+        rows: Option<usize>,
+        cols: Option<usize>,
+    ) -> Result<Mat, ScenarioError> {
+        let r = m.len();
+        if r == 0 {
+            return Err(self.src.invalid(
+                key,
+                "matrix has no rows (write it as an array of rows, e.g. [[1.0, 2.0]])",
+            ));
+        }
+        let c = m[0].len();
+        if let Some(want) = rows {
+            if r != want {
+                return Err(self.src.invalid(
+                    key,
+                    format!("expected {want} rows{}, got {r}", shape_hint(rows, cols)),
+                ));
+            }
+        }
+        for (i, row) in m.iter().enumerate() {
+            let want = cols.unwrap_or(c);
+            if row.len() != want {
+                return Err(self.src.invalid(
+                    format!("{key}[{i}]"),
+                    format!(
+                        "row {i} has {} columns, expected {want}{}",
+                        row.len(),
+                        shape_hint(rows, cols)
+                    ),
+                ));
+            }
+            for (j, &x) in row.iter().enumerate() {
+                self.finite(&format!("{key}[{i}][{j}]"), x)?;
+            }
+        }
+        if c == 0 {
+            return Err(self.src.invalid(key, "matrix has no columns"));
+        }
+        Ok(Mat {
+            rows: r,
+            cols: c,
+            data: m.iter().flatten().copied().collect(),
+        })
+    }
+    fn choice<'s>(
+        &self,
+        key: &str,
+        s: &'s str,
+        allowed: &[&str],
+    ) -> Result<&'s str, ScenarioError> {
+        if allowed.contains(&s) {
+            Ok(s)
+        } else {
+            Err(self.src.invalid(
+                key,
+                format!(
+                    "unknown value \"{s}\", expected one of: {}",
+                    allowed.join(", ")
+                ),
+            ))
+        }
+    }
+}
+
+fn shape_hint(rows: Option<usize>, cols: Option<usize>) -> String {
+    match (rows, cols) {
+        (Some(r), Some(c)) => format!(" (shape must be {r}×{c})"),
+        _ => String::new(),
+    }
+}
+
+/// Checks a parsed file table by table into a [`Scenario`] (Assumptions 1–2 excepted).
+pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, ScenarioError> {
+    let v = V { src: &source };
+    let plant = plant::plant(&v, raw.plant)?;
+    let (n, m) = plant.dims();
+    let uncertainty = plant::uncertainty(&v, raw.uncertainty, &plant)?;
+    let surface = surface::surface(&v, raw.surface, &raw.controller, m, n - m)?;
+    let controller = controller::controller(&v, raw.controller, n, m, raw.simulation.t_final)?;
+    let actuator = simulation::actuator(&v, raw.actuator)?;
+    // [simulation] before the integrator: h_max defaults to dt_out.
+    let simulation = simulation::simulation(&v, raw.simulation, n)?;
+    let integrator = simulation::integrator(&v, raw.integrator, &simulation)?;
+    let sweep = validate_spec(raw.sweep, &source, &plant, &uncertainty, &simulation)?;
+    let name = match raw.name {
+        Some(n) if !n.trim().is_empty() => n,
+        Some(_) => return Err(source.invalid("name", "must not be empty")),
+        None => source
+            .file
+            .file_stem()
+            .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned()),
+    };
+    Ok(Scenario {
+        name,
+        description: raw.description.unwrap_or_default(),
+        n,
+        m,
+        plant,
+        uncertainty,
+        surface,
+        controller,
+        actuator,
+        integrator,
+        simulation,
+        sweep,
+        source,
+    })
+}

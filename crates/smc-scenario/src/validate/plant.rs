@@ -1,0 +1,121 @@
+//! `[plant]` and `[uncertainty]`.
+
+use super::V;
+use crate::raw::{RawPlant, RawUncertainty};
+use crate::spec::{Nonlinearity, PlantSpec, ScenarioError, UncertaintySpec};
+
+/// `[plant]`: the named system's parameters (defaults: the published values) or (A, B).
+pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError> {
+    let plant = match raw {
+        RawPlant::Duffing { c1, c2, l, omega } => PlantSpec::Duffing {
+            c1: v.opt_finite("plant.c1", c1, -1.0)?,
+            c2: v.opt_finite("plant.c2", c2, 0.073)?,
+            l: v.opt_finite("plant.l", l, 3.97)?,
+            omega: v.opt_finite("plant.omega", omega, 0.68)?,
+        },
+        RawPlant::Lorenz { a, b, c } => PlantSpec::Lorenz {
+            a: v.opt_finite("plant.a", a, 8.0)?,
+            b: v.opt_finite("plant.b", b, 60.0)?,
+            c: v.opt_finite("plant.c", c, 10.0 / 3.0)?,
+        },
+        RawPlant::Chen { a, b, c } => PlantSpec::Chen {
+            a: v.opt_finite("plant.a", a, 35.0)?,
+            b: v.opt_finite("plant.b", b, 3.0)?,
+            c: v.opt_finite("plant.c", c, 28.0)?,
+        },
+        RawPlant::HyperRossler { a, b, c, d } => PlantSpec::HyperRossler {
+            a: v.opt_finite("plant.a", a, 0.25)?,
+            b: v.opt_finite("plant.b", b, 3.0)?,
+            c: v.opt_finite("plant.c", c, 0.5)?,
+            d: v.opt_finite("plant.d", d, 0.05)?,
+        },
+        RawPlant::Linear { a, b, nonlinearity } => {
+            let am = v.matrix("plant.a", &a, None, None)?;
+            if am.rows != am.cols {
+                return Err(v.src.invalid(
+                    "plant.a",
+                    format!("A must be square, got {}×{}", am.rows, am.cols),
+                ));
+            }
+            let n = am.rows;
+            let bm = v.matrix("plant.b", &b, Some(n), None)?;
+            if bm.cols >= n {
+                return Err(v.src.invalid(
+                    "plant.b",
+                    format!(
+                        "B is {}×{}: need fewer inputs than states (m < n)",
+                        bm.rows, bm.cols
+                    ),
+                ));
+            }
+            let nl = match v.choice(
+                "plant.nonlinearity",
+                nonlinearity.as_deref().unwrap_or("none"),
+                &["none", "lorenz"],
+            )? {
+                "lorenz" => {
+                    if n != 3 || bm.cols != 2 {
+                        return Err(v.src.invalid(
+                            "plant.nonlinearity",
+                            format!(
+                                "\"lorenz\" (f = [−z1 z3, z1 z2]) needs n = 3 and m = 2, got n = {n}, m = {}",
+                                bm.cols
+                            ),
+                        ));
+                    }
+                    Nonlinearity::Lorenz
+                }
+                _ => Nonlinearity::None,
+            };
+            PlantSpec::Linear {
+                a: am,
+                b: bm,
+                nonlinearity: nl,
+            }
+        }
+    };
+    Ok(plant)
+}
+
+/// `[uncertainty]` (absent: d = 0).
+pub(super) fn uncertainty(
+    v: &V<'_>,
+    raw: Option<RawUncertainty>,
+    plant: &PlantSpec,
+) -> Result<UncertaintySpec, ScenarioError> {
+    let uncertainty = match raw {
+        None => UncertaintySpec::None,
+        Some(u) => {
+            let kind = v.choice("uncertainty.kind", &u.kind, &["paper", "builtin", "none"])?;
+            let scale = v.opt_finite("uncertainty.scale", u.scale, 1.0)?;
+            match kind {
+                "paper" | "builtin" => {
+                    let paper_system =
+                        matches!(plant, PlantSpec::Duffing { .. } | PlantSpec::Lorenz { .. });
+                    if kind == "paper" && !paper_system {
+                        return Err(v.src.invalid(
+                            "uncertainty.kind",
+                            "\"paper\" uncertainty exists only for the paper's systems (duffing, lorenz); use \"builtin\" for chen and hyper-rossler",
+                        ));
+                    }
+                    if matches!(plant, PlantSpec::Linear { .. }) {
+                        return Err(v.src.invalid(
+                            "uncertainty.kind",
+                            "a plant given by matrices has no built-in uncertainty (use \"none\")",
+                        ));
+                    }
+                    UncertaintySpec::Paper { scale }
+                }
+                _ => {
+                    if u.scale.is_some() {
+                        return Err(v
+                            .src
+                            .invalid("uncertainty.scale", "not used when kind = \"none\""));
+                    }
+                    UncertaintySpec::None
+                }
+            }
+        }
+    };
+    Ok(uncertainty)
+}
