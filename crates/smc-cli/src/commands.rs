@@ -16,24 +16,9 @@ use crate::run::{self, MetricsJson, Progress};
 pub fn load(path: &Path, t_final: Option<f64>) -> Result<Scenario, ScenarioError> {
     let mut sc = smc_scenario::load(path)?;
     if let Some(t) = t_final {
-        override_t_final(&mut sc, t)?;
+        smc_scenario::override_t_final(&mut sc, t)?;
     }
     Ok(sc)
-}
-
-/// Shortens (or lengthens) the horizon, keeping `dt_out` ≤ `t_final`.
-pub fn override_t_final(sc: &mut Scenario, t: f64) -> Result<(), ScenarioError> {
-    if !(t.is_finite() && t > 0.0) {
-        return Err(sc.source.invalid(
-            "simulation.t_final",
-            format!("--t-final must be a finite number > 0, got {t}"),
-        ));
-    }
-    sc.simulation.t_final = t;
-    if sc.simulation.dt_out > t {
-        sc.simulation.dt_out = t;
-    }
-    Ok(())
 }
 
 /// `smc run`.

@@ -29,11 +29,11 @@ use rayon::prelude::*;
 use serde::Serialize;
 use smc_core::{ControlOutput, Controller, Plant, StateLabel};
 
-use crate::commands::override_t_final;
 use crate::output::{self, RunData, StagedDir};
 use crate::plot::{self, Figure, Panel, Series};
 use crate::run::{self, MetricsJson, Progress, SettleJson};
 use smc_scenario::build::{self, ReferenceSurfacePlant};
+use smc_scenario::override_t_final;
 use smc_scenario::spec::{self as scenario, ControllerSpec, IntegratorSpec, Scenario, SurfaceSpec};
 
 /// The built-in scenario files (copies of `examples/scenarios/*.toml`).

@@ -67,3 +67,19 @@ pub fn parse(file: &Path, text: &str) -> Result<Scenario, ScenarioError> {
     build::check_assumptions(&sc)?;
     Ok(sc)
 }
+
+/// Shortens (or lengthens) the horizon to `t` (the `--t-final` of `smc`), keeping
+/// `dt_out ≤ t_final`; a `t` that is not finite and > 0 is bad input at `simulation.t_final`.
+pub fn override_t_final(sc: &mut Scenario, t: f64) -> Result<(), ScenarioError> {
+    if !(t.is_finite() && t > 0.0) {
+        return Err(sc.source.invalid(
+            "simulation.t_final",
+            format!("--t-final must be a finite number > 0, got {t}"),
+        ));
+    }
+    sc.simulation.t_final = t;
+    if sc.simulation.dt_out > t {
+        sc.simulation.dt_out = t;
+    }
+    Ok(())
+}

@@ -7,6 +7,8 @@
 use std::fmt;
 use std::path::PathBuf;
 
+use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
+
 use crate::locate::{locate, LineCol};
 
 /// Where a problem is: the file, the dotted key and, when known, line and column.
@@ -135,49 +137,20 @@ pub enum Nonlinearity {
     Lorenz,
 }
 
-/// The plant (truth model without uncertainty).
+/// The plant (truth model without uncertainty). The named systems carry `smc_plant`'s own
+/// parameter types, whose `Default` holds the published values: the scenario layer keeps no
+/// copy of a system's constants (their `z0` field is unused here: `simulation.initial_state`
+/// is the initial state).
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlantSpec {
     /// Duffing–Holmes, eq. (39)–(40).
-    Duffing {
-        /// c1.
-        c1: f64,
-        /// c2.
-        c2: f64,
-        /// l.
-        l: f64,
-        /// ω.
-        omega: f64,
-    },
+    Duffing(duffing::DuffingParams),
     /// Lorenz, eq. (41)–(42).
-    Lorenz {
-        /// a.
-        a: f64,
-        /// b.
-        b: f64,
-        /// c.
-        c: f64,
-    },
+    Lorenz(lorenz::LorenzParams),
     /// Chen's system (Chen & Ueta 1999), `smc_plant::systems::chen`.
-    Chen {
-        /// a.
-        a: f64,
-        /// b.
-        b: f64,
-        /// c.
-        c: f64,
-    },
+    Chen(chen::ChenParams),
     /// Rössler's hyperchaotic system (n = 4, m = 2), `smc_plant::systems::hyper_rossler`.
-    HyperRossler {
-        /// a.
-        a: f64,
-        /// b.
-        b: f64,
-        /// c.
-        c: f64,
-        /// d.
-        d: f64,
-    },
+    HyperRossler(hyper_rossler::HyperRosslerParams),
     /// ż = A z + B (f(z,t) + u + d).
     Linear {
         /// A, n×n.
@@ -190,22 +163,13 @@ pub enum PlantSpec {
 }
 
 impl PlantSpec {
-    /// The paper's Duffing–Holmes parameters (Section IV-A).
-    pub const fn paper_duffing() -> Self {
-        Self::Duffing {
-            c1: -1.0,
-            c2: 0.073,
-            l: 3.97,
-            omega: 0.68,
-        }
+    /// The paper's Duffing–Holmes system (Section IV-A).
+    pub fn paper_duffing() -> Self {
+        Self::Duffing(Default::default())
     }
-    /// The paper's Lorenz parameters (Section IV-B).
-    pub const fn paper_lorenz() -> Self {
-        Self::Lorenz {
-            a: 8.0,
-            b: 60.0,
-            c: 10.0 / 3.0,
-        }
+    /// The paper's Lorenz system (Section IV-B).
+    pub fn paper_lorenz() -> Self {
+        Self::Lorenz(Default::default())
     }
     /// (n, m).
     pub fn dims(&self) -> (usize, usize) {
@@ -224,6 +188,27 @@ impl PlantSpec {
             Self::Chen { .. } => "chen",
             Self::HyperRossler { .. } => "hyper-rossler",
             Self::Linear { .. } => "linear",
+        }
+    }
+    /// The named system's scalar parameters with their file keys, in file order (empty for a
+    /// matrix-given plant). The sweep's parameter mismatch draws these.
+    pub fn named_params(&self) -> Vec<(&'static str, f64)> {
+        match self {
+            Self::Duffing(p) => vec![("c1", p.c1), ("c2", p.c2), ("l", p.l), ("omega", p.omega)],
+            Self::Lorenz(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
+            Self::Chen(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
+            Self::HyperRossler(p) => vec![("a", p.a), ("b", p.b), ("c", p.c), ("d", p.d)],
+            Self::Linear { .. } => Vec::new(),
+        }
+    }
+    /// Mutable references to the parameters of [`PlantSpec::named_params`], same order.
+    pub fn named_params_mut(&mut self) -> Vec<&mut f64> {
+        match self {
+            Self::Duffing(p) => vec![&mut p.c1, &mut p.c2, &mut p.l, &mut p.omega],
+            Self::Lorenz(p) => vec![&mut p.a, &mut p.b, &mut p.c],
+            Self::Chen(p) => vec![&mut p.a, &mut p.b, &mut p.c],
+            Self::HyperRossler(p) => vec![&mut p.a, &mut p.b, &mut p.c, &mut p.d],
+            Self::Linear { .. } => Vec::new(),
         }
     }
 }

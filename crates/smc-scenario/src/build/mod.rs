@@ -6,7 +6,7 @@ mod assumptions;
 
 pub use assumptions::check_assumptions;
 
-use nalgebra::{DMatrix, Dyn};
+use nalgebra::{DMatrix, Dim, Dyn};
 use smc_control::{
     AdaptationSafeguards, AdaptiveStaParams, AdaptiveSuperTwisting, AntiWindup, ControlError,
     ControllerOptions, FirstOrderSmc, FirstOrderSmcParams, PaperAsta, PaperAstaGains, ReachingLaw,
@@ -20,7 +20,8 @@ use smc_compare::{CompareError, SmcNdo, SmcNdoParams, TsmcLmi, TsmcLmiParams};
 use smc_core::{Disturbance, PlantInput};
 use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
 use smc_plant::{
-    ModelDims, NoDisturbance, PlantError, RegularFormModel, UncertainPlant, ZeroNonlinearity,
+    ModelDims, NoDisturbance, PlantError, RegularFormModel, TimeScaled, UncertainPlant,
+    ZeroNonlinearity,
 };
 
 use crate::spec::{
@@ -79,59 +80,75 @@ fn plant_err(sc: &Scenario, e: PlantError) -> ScenarioError {
     sc.source.invalid(key, e.to_string())
 }
 
-/// The plant's (A*, B*) in regular form (eq. 5–7), as nalgebra matrices.
+/// The plant's (A*, B*) in regular form (eq. 5–7), as nalgebra matrices, read from the model
+/// that `smc_plant` builds (the named systems' matrices are owned there).
 pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError> {
-    let model = build_model(sc)?;
-    let (n, m) = (model.state_dim(), model.input_dim());
-    let a = match &sc.plant {
-        PlantSpec::Duffing { c1, c2, .. } => DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -c1, -c2]),
-        PlantSpec::Lorenz { a, b, c } => {
-            DMatrix::from_row_slice(3, 3, &[-a, *a, 0.0, *b, -1.0, 0.0, 0.0, 0.0, -c])
-        }
-        PlantSpec::Chen { a, b, c } => {
-            DMatrix::from_row_slice(3, 3, &[-a, *a, 0.0, c - a, *c, 0.0, 0.0, 0.0, -b])
-        }
-        PlantSpec::HyperRossler { a, c, d, .. } => DMatrix::from_row_slice(
-            4,
-            4,
-            &[
-                0.0, -1.0, -1.0, 0.0, 1.0, *a, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -c, *d,
-            ],
-        ),
-        PlantSpec::Linear { a, .. } => dmat(a),
+    fn of<N: Dim, M: Dim, F>(model: &RegularFormModel<f64, N, M, F>) -> (DMatrix<f64>, DMatrix<f64>)
+    where
+        F: smc_plant::Nonlinearity<f64>,
+        nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<N, N>
+            + nalgebra::allocator::Allocator<M, M>
+            + nalgebra::allocator::Allocator<M>,
+    {
+        let a = model.a_star();
+        let a = DMatrix::from_iterator(a.nrows(), a.ncols(), a.iter().copied());
+        let (n, m) = (model.state_dim(), model.input_dim());
+        let mut b = vec![0.0; n * m];
+        model.input_matrix(&mut b);
+        (a, DMatrix::from_column_slice(n, m, &b))
+    }
+    let r = match &sc.plant {
+        PlantSpec::Duffing(p) => p.model().map(|x| of(&x)),
+        PlantSpec::Lorenz(p) => p.model().map(|x| of(&x)),
+        PlantSpec::Chen(p) => p.model().map(|x| of(&x)),
+        PlantSpec::HyperRossler(p) => p.model().map(|x| of(&x)),
+        PlantSpec::Linear { a, b, nonlinearity } => match nonlinearity {
+            Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m: sc.m }).map(|x| of(&x)),
+            Nonlinearity::Lorenz => matrix_model(a, b, lorenz::LorenzNonlinearity).map(|x| of(&x)),
+        },
     };
-    let mut b = vec![0.0; n * m];
-    model.input_matrix(&mut b);
-    Ok((a, DMatrix::from_column_slice(n, m, &b)))
+    r.map_err(|e| plant_err(sc, e))
 }
 
-fn boxed_truth<Mo, D>(model: Mo, dist: D) -> Result<Box<dyn Plant<f64>>, PlantError>
+/// How the truth plant is composed beyond what the file says: the adapters a sweep draws.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantOptions {
+    /// Scale k of the disturbance's time argument, d(t, ·) → d(k t, ·) (None: k = 1).
+    pub frequency_scale: Option<f64>,
+}
+
+/// Model + disturbance, composed last, each adapter acting on the disturbance only.
+fn compose<Mo, D>(model: Mo, dist: D, o: PlantOptions) -> Result<Box<dyn Plant<f64>>, PlantError>
 where
     Mo: NominalModel<f64> + ModelDims + 'static,
     D: Disturbance<f64> + 'static,
     nalgebra::DefaultAllocator:
         nalgebra::allocator::Allocator<Mo::N, Mo::M> + nalgebra::allocator::Allocator<Mo::M>,
 {
-    Ok(Box::new(UncertainPlant::new(model, dist)?))
+    Ok(match o.frequency_scale {
+        Some(k) => Box::new(UncertainPlant::new(model, TimeScaled::new(dist, k))?),
+        None => Box::new(UncertainPlant::new(model, dist)?),
+    })
 }
 
 /// The truth plant of the scenario: `smc_plant`'s model of the named system (or
 /// [`RegularFormModel`] for matrices) plus the chosen uncertainty (eq. 5).
 pub fn build_plant(sc: &Scenario) -> Result<Box<dyn Plant<f64>>, ScenarioError> {
+    build_plant_with(sc, PlantOptions::default())
+}
+
+/// [`build_plant`] with the adapters of `o`.
+pub fn build_plant_with(
+    sc: &Scenario,
+    o: PlantOptions,
+) -> Result<Box<dyn Plant<f64>>, ScenarioError> {
     let k = match sc.uncertainty {
         UncertaintySpec::Paper { scale } => Some(scale),
         UncertaintySpec::None => None,
     };
-    let m = sc.m;
+    let none = NoDisturbance { m: sc.m };
     let r = match (&sc.plant, k) {
-        (PlantSpec::Duffing { c1, c2, l, omega }, Some(k)) => {
-            let p = duffing::DuffingParams {
-                c1: *c1,
-                c2: *c2,
-                l: *l,
-                omega: *omega,
-                ..Default::default()
-            };
+        (PlantSpec::Duffing(p), Some(k)) => {
             let d = duffing::DuffingUncertaintyParams::default();
             let d = duffing::DuffingUncertaintyParams {
                 amplitude: k * d.amplitude,
@@ -140,16 +157,9 @@ pub fn build_plant(sc: &Scenario) -> Result<Box<dyn Plant<f64>>, ScenarioError> 
                 input_gain: k * d.input_gain,
                 ..d
             };
-            p.truth::<f64>(&d)
-                .map(|x| Box::new(x) as Box<dyn Plant<f64>>)
+            p.model().and_then(|m| compose(m, d.disturbance()?, o))
         }
-        (PlantSpec::Lorenz { a, b, c }, Some(k)) => {
-            let p = lorenz::LorenzParams {
-                a: *a,
-                b: *b,
-                c: *c,
-                ..Default::default()
-            };
+        (PlantSpec::Lorenz(p), Some(k)) => {
             let d = lorenz::LorenzUncertaintyParams::default();
             let g = d.input_gain;
             let d = lorenz::LorenzUncertaintyParams {
@@ -157,16 +167,9 @@ pub fn build_plant(sc: &Scenario) -> Result<Box<dyn Plant<f64>>, ScenarioError> 
                 input_gain: [[k * g[0][0], k * g[0][1]], [k * g[1][0], k * g[1][1]]],
                 ..d
             };
-            p.truth::<f64>(&d)
-                .map(|x| Box::new(x) as Box<dyn Plant<f64>>)
+            p.model().and_then(|m| compose(m, d.disturbance()?, o))
         }
-        (PlantSpec::Chen { a, b, c }, Some(k)) => {
-            let p = chen::ChenParams {
-                a: *a,
-                b: *b,
-                c: *c,
-                ..Default::default()
-            };
+        (PlantSpec::Chen(p), Some(k)) => {
             let d = chen::ChenUncertaintyParams::default();
             let d = chen::ChenUncertaintyParams {
                 amplitude: d.amplitude.map(|x| k * x),
@@ -174,17 +177,9 @@ pub fn build_plant(sc: &Scenario) -> Result<Box<dyn Plant<f64>>, ScenarioError> 
                 input_gain: k * d.input_gain,
                 ..d
             };
-            p.truth::<f64>(&d)
-                .map(|x| Box::new(x) as Box<dyn Plant<f64>>)
+            p.model().and_then(|m| compose(m, d.disturbance()?, o))
         }
-        (PlantSpec::HyperRossler { a, b, c, d }, Some(k)) => {
-            let p = hyper_rossler::HyperRosslerParams {
-                a: *a,
-                b: *b,
-                c: *c,
-                d: *d,
-                ..Default::default()
-            };
+        (PlantSpec::HyperRossler(p), Some(k)) => {
             let u = hyper_rossler::HyperRosslerUncertaintyParams::default();
             let u = hyper_rossler::HyperRosslerUncertaintyParams {
                 amplitude: u.amplitude.map(|x| k * x),
@@ -192,71 +187,20 @@ pub fn build_plant(sc: &Scenario) -> Result<Box<dyn Plant<f64>>, ScenarioError> 
                 input_gain: k * u.input_gain,
                 ..u
             };
-            p.truth::<f64>(&u)
-                .map(|x| Box::new(x) as Box<dyn Plant<f64>>)
+            p.model().and_then(|m| compose(m, u.disturbance()?, o))
         }
-        (PlantSpec::Duffing { .. }, None) => {
-            duffing_model(sc).and_then(|model| boxed_truth(model, NoDisturbance { m }))
-        }
-        (PlantSpec::Lorenz { .. }, None) => {
-            lorenz_model(sc).and_then(|model| boxed_truth(model, NoDisturbance { m }))
-        }
-        (PlantSpec::Chen { .. }, None) => {
-            chen_model(sc).and_then(|model| boxed_truth(model, NoDisturbance { m }))
-        }
-        (PlantSpec::HyperRossler { .. }, None) => {
-            rossler_model(sc).and_then(|model| boxed_truth(model, NoDisturbance { m }))
-        }
+        (PlantSpec::Duffing(p), None) => p.model().and_then(|m| compose(m, none, o)),
+        (PlantSpec::Lorenz(p), None) => p.model().and_then(|m| compose(m, none, o)),
+        (PlantSpec::Chen(p), None) => p.model().and_then(|m| compose(m, none, o)),
+        (PlantSpec::HyperRossler(p), None) => p.model().and_then(|m| compose(m, none, o)),
         (PlantSpec::Linear { a, b, nonlinearity }, _) => match nonlinearity {
-            Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m })
-                .and_then(|model| boxed_truth(model, NoDisturbance { m })),
+            Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m: sc.m })
+                .and_then(|model| compose(model, none, o)),
             Nonlinearity::Lorenz => matrix_model(a, b, lorenz::LorenzNonlinearity)
-                .and_then(|model| boxed_truth(model, NoDisturbance { m })),
+                .and_then(|model| compose(model, none, o)),
         },
     };
     r.map_err(|e| plant_err(sc, e))
-}
-
-fn duffing_model(sc: &Scenario) -> Result<duffing::DuffingModel<f64>, PlantError> {
-    let (c1, c2, l, omega) = match sc.plant {
-        PlantSpec::Duffing { c1, c2, l, omega } => (c1, c2, l, omega),
-        _ => (-1.0, 0.073, 3.97, 0.68),
-    };
-    duffing::DuffingParams {
-        c1,
-        c2,
-        l,
-        omega,
-        ..Default::default()
-    }
-    .model()
-}
-
-fn lorenz_model(sc: &Scenario) -> Result<lorenz::LorenzModel<f64>, PlantError> {
-    let d = lorenz::LorenzParams::default();
-    let (a, b, c) = match sc.plant {
-        PlantSpec::Lorenz { a, b, c } => (a, b, c),
-        _ => (d.a, d.b, d.c),
-    };
-    lorenz::LorenzParams { a, b, c, ..d }.model()
-}
-
-fn chen_model(sc: &Scenario) -> Result<chen::ChenModel<f64>, PlantError> {
-    let d = chen::ChenParams::default();
-    let (a, b, c) = match sc.plant {
-        PlantSpec::Chen { a, b, c } => (a, b, c),
-        _ => (d.a, d.b, d.c),
-    };
-    chen::ChenParams { a, b, c, ..d }.model()
-}
-
-fn rossler_model(sc: &Scenario) -> Result<hyper_rossler::HyperRosslerModel<f64>, PlantError> {
-    let p = hyper_rossler::HyperRosslerParams::default();
-    let (a, b, c, d) = match sc.plant {
-        PlantSpec::HyperRossler { a, b, c, d } => (a, b, c, d),
-        _ => (p.a, p.b, p.c, p.d),
-    };
-    hyper_rossler::HyperRosslerParams { a, b, c, d, ..p }.model()
 }
 
 /// A plant given as matrices plus a named nonlinearity: [`RegularFormModel`] with runtime
@@ -273,10 +217,10 @@ fn matrix_model<F: smc_plant::Nonlinearity<f64>>(
 pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, ScenarioError> {
     let m = sc.m;
     let r: Result<Box<dyn NominalModel<f64>>, PlantError> = match &sc.plant {
-        PlantSpec::Duffing { .. } => duffing_model(sc).map(|x| Box::new(x) as _),
-        PlantSpec::Lorenz { .. } => lorenz_model(sc).map(|x| Box::new(x) as _),
-        PlantSpec::Chen { .. } => chen_model(sc).map(|x| Box::new(x) as _),
-        PlantSpec::HyperRossler { .. } => rossler_model(sc).map(|x| Box::new(x) as _),
+        PlantSpec::Duffing(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Lorenz(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Chen(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::HyperRossler(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Linear { a, b, nonlinearity } => match nonlinearity {
             Nonlinearity::None => {
                 matrix_model(a, b, ZeroNonlinearity { m }).map(|x| Box::new(x) as _)

@@ -52,17 +52,7 @@ pub struct Draw {
 /// The named scalar parameters of a plant (for the linear plant: the nonzero entries of A and
 /// B, named `a[i][j]`, `b[i][j]`, 0-based).
 pub fn plant_params(p: &PlantSpec) -> Vec<(String, f64)> {
-    let named = |v: &[(&str, f64)]| v.iter().map(|(k, x)| ((*k).to_string(), *x)).collect();
     match p {
-        PlantSpec::Duffing { c1, c2, l, omega } => {
-            named(&[("c1", *c1), ("c2", *c2), ("l", *l), ("omega", *omega)])
-        }
-        PlantSpec::Lorenz { a, b, c } | PlantSpec::Chen { a, b, c } => {
-            named(&[("a", *a), ("b", *b), ("c", *c)])
-        }
-        PlantSpec::HyperRossler { a, b, c, d } => {
-            named(&[("a", *a), ("b", *b), ("c", *c), ("d", *d)])
-        }
         PlantSpec::Linear { a, b, .. } => {
             let mut v = Vec::new();
             for (name, m) in [("a", a), ("b", b)] {
@@ -76,6 +66,11 @@ pub fn plant_params(p: &PlantSpec) -> Vec<(String, f64)> {
             }
             v
         }
+        named => named
+            .named_params()
+            .into_iter()
+            .map(|(k, x)| (k.to_string(), x))
+            .collect(),
     }
 }
 
@@ -90,34 +85,16 @@ fn set_linear(m: &mut Mat, values: &mut impl Iterator<Item = f64>) {
 /// Writes parameter values in the order of [`plant_params`] back into a plant.
 pub fn set_plant_params(p: &mut PlantSpec, values: &[f64]) {
     let mut it = values.iter().copied();
-    let mut next = |x: &mut f64| {
-        if let Some(v) = it.next() {
-            *x = v;
-        }
-    };
     match p {
-        PlantSpec::Duffing { c1, c2, l, omega } => {
-            next(c1);
-            next(c2);
-            next(l);
-            next(omega);
-        }
-        PlantSpec::Lorenz { a, b, c } | PlantSpec::Chen { a, b, c } => {
-            next(a);
-            next(b);
-            next(c);
-        }
-        PlantSpec::HyperRossler { a, b, c, d } => {
-            next(a);
-            next(b);
-            next(c);
-            next(d);
-        }
         PlantSpec::Linear { a, b, .. } => {
             // Row-major nonzero entries of A, then of B: the order of `plant_params`.
-            let mut rest = values.iter().copied();
-            set_linear(a, &mut rest);
-            set_linear(b, &mut rest);
+            set_linear(a, &mut it);
+            set_linear(b, &mut it);
+        }
+        named => {
+            for (x, v) in named.named_params_mut().into_iter().zip(it) {
+                *x = v;
+            }
         }
     }
 }

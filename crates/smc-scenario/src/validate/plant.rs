@@ -2,33 +2,51 @@
 
 use super::V;
 use crate::raw::{RawPlant, RawUncertainty};
+use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
+
 use crate::spec::{Nonlinearity, PlantSpec, ScenarioError, UncertaintySpec};
 
 /// `[plant]`: the named system's parameters (defaults: the published values) or (A, B).
 pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError> {
     let plant = match raw {
-        RawPlant::Duffing { c1, c2, l, omega } => PlantSpec::Duffing {
-            c1: v.opt_finite("plant.c1", c1, -1.0)?,
-            c2: v.opt_finite("plant.c2", c2, 0.073)?,
-            l: v.opt_finite("plant.l", l, 3.97)?,
-            omega: v.opt_finite("plant.omega", omega, 0.68)?,
-        },
-        RawPlant::Lorenz { a, b, c } => PlantSpec::Lorenz {
-            a: v.opt_finite("plant.a", a, 8.0)?,
-            b: v.opt_finite("plant.b", b, 60.0)?,
-            c: v.opt_finite("plant.c", c, 10.0 / 3.0)?,
-        },
-        RawPlant::Chen { a, b, c } => PlantSpec::Chen {
-            a: v.opt_finite("plant.a", a, 35.0)?,
-            b: v.opt_finite("plant.b", b, 3.0)?,
-            c: v.opt_finite("plant.c", c, 28.0)?,
-        },
-        RawPlant::HyperRossler { a, b, c, d } => PlantSpec::HyperRossler {
-            a: v.opt_finite("plant.a", a, 0.25)?,
-            b: v.opt_finite("plant.b", b, 3.0)?,
-            c: v.opt_finite("plant.c", c, 0.5)?,
-            d: v.opt_finite("plant.d", d, 0.05)?,
-        },
+        RawPlant::Duffing { c1, c2, l, omega } => {
+            let d = duffing::DuffingParams::default();
+            PlantSpec::Duffing(duffing::DuffingParams {
+                c1: v.opt_finite("plant.c1", c1, d.c1)?,
+                c2: v.opt_finite("plant.c2", c2, d.c2)?,
+                l: v.opt_finite("plant.l", l, d.l)?,
+                omega: v.opt_finite("plant.omega", omega, d.omega)?,
+                ..d
+            })
+        }
+        RawPlant::Lorenz { a, b, c } => {
+            let d = lorenz::LorenzParams::default();
+            PlantSpec::Lorenz(lorenz::LorenzParams {
+                a: v.opt_finite("plant.a", a, d.a)?,
+                b: v.opt_finite("plant.b", b, d.b)?,
+                c: v.opt_finite("plant.c", c, d.c)?,
+                ..d
+            })
+        }
+        RawPlant::Chen { a, b, c } => {
+            let d = chen::ChenParams::default();
+            PlantSpec::Chen(chen::ChenParams {
+                a: v.opt_finite("plant.a", a, d.a)?,
+                b: v.opt_finite("plant.b", b, d.b)?,
+                c: v.opt_finite("plant.c", c, d.c)?,
+                ..d
+            })
+        }
+        RawPlant::HyperRossler { a, b, c, d } => {
+            let p = hyper_rossler::HyperRosslerParams::default();
+            PlantSpec::HyperRossler(hyper_rossler::HyperRosslerParams {
+                a: v.opt_finite("plant.a", a, p.a)?,
+                b: v.opt_finite("plant.b", b, p.b)?,
+                c: v.opt_finite("plant.c", c, p.c)?,
+                d: v.opt_finite("plant.d", d, p.d)?,
+                ..p
+            })
+        }
         RawPlant::Linear { a, b, nonlinearity } => {
             let am = v.matrix("plant.a", &a, None, None)?;
             if am.rows != am.cols {
