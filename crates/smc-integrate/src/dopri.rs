@@ -67,7 +67,11 @@ pub(crate) const BETA: f64 = 0.0;
 ///
 /// where `e = h Σ_j (b_j − b*_j) k_j` is the difference of the fifth- and fourth-order
 /// solutions; the step is accepted iff `err ≤ 1`.
+///
+/// With the `serde` feature, missing fields deserialize to their [`DpOptions::default`] values.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct DpOptions {
     /// Relative tolerance, `≥ 0`.
     pub rtol: f64,
@@ -157,10 +161,8 @@ impl DpOptions {
 /// at `err = 0.9^(1/(0.2 − 1.75β))`: 0.59 for β = 0, 0.45 for β = 0.04, 0.17 for β = 0.08.
 /// For a smooth problem (`err ∝ h⁵`) the difference is a few per cent of the step, but on a
 /// sliding-mode loop the error estimate of a step across the switching scales like `h^(1/2)`,
-/// so the lower target costs `(0.59/0.45)^2 ≈ 1.8×` the steps: measured on the paper's Lorenz
-/// loop, rtol 1e-3, 19 028 rhs evaluations with β = 0 (exactly SciPy's count on the same
-/// system) against ~35 000 with β = 0.04 and ~290 000 with β = 0.08; the Duffing loop is
-/// within 1.5 % either way (`docs/notes/found2.md`); rejected steps retry with
+/// so the lower target costs about `(0.59/0.45)^2` times the steps (β = 0 also reproduces
+/// SciPy's RK45 controller, which makes comparisons with it direct); rejected steps retry with
 /// `h · max(0.2, 0.9 · err^(−1/5))`. A trial step with a non-finite error is rejected and
 /// shrunk by 0.2; if that drives `h` below `h_min`, [`IntegrateError::NonFinite`] is returned
 /// (the trial state is what went bad). A non-finite derivative at the accepted state is

@@ -20,10 +20,10 @@ fn non_finite(t: f64, v: &[f64], source_kind: NonFiniteSource) -> Result<(), Int
 /// `out ← y + a k` up to the first non-finite entry of `k`, whose index it returns (`out` is
 /// written before that index only).
 ///
-/// The early exit also keeps the loop scalar: vectorised, it loaded `k` in pairs straight after
-/// the right-hand side had stored it one entry at a time, and those loads wait for the stores
-/// (no store-to-load forwarding): RK4 on the 6-state Lorenz loop took 20 % longer although it
-/// executed 8 % fewer instructions.
+/// The early exit also keeps the loop scalar: vectorised, it would load `k` in pairs straight
+/// after the right-hand side stored it one entry at a time, and such loads wait for the stores
+/// to retire (no store-to-load forwarding across the width change), which made the vectorised
+/// loop slower despite executing fewer instructions.
 #[inline(always)]
 fn axpy_finite(out: &mut [f64], y: &[f64], a: f64, k: &[f64]) -> Option<usize> {
     for (i, ((o, &yi), &ki)) in out.iter_mut().zip(y).zip(k).enumerate() {

@@ -9,6 +9,8 @@
 //!   nothing and returns [`IntegrateError::DimensionMismatch`] if `y.len()` differs from the
 //!   dimension given at construction.
 //! * Steppers are generic over the system (`step<S>`): static dispatch in the loop.
+//!   [`AnyStepper`] picks one of them at run time from a [`StepperConfig`] (serialisable with
+//!   the `serde` feature).
 //! * Failures are errors, never panics or silent NaN: [`IntegrateError::NonFinite`] (naming time
 //!   and component), [`IntegrateError::StepUnderflow`], [`IntegrateError::StepBudgetExhausted`].
 //!   On any error `y` still holds the last accepted state.
@@ -28,9 +30,11 @@
 //! ```
 #![forbid(unsafe_code)]
 
+mod any;
 mod dopri;
 mod fixed;
 
+pub use any::{AnyStepper, StepperConfig};
 pub use dopri::{DormandPrince, DpOptions};
 pub use fixed::{Euler, Rk4};
 
