@@ -658,18 +658,17 @@ pub fn ndo_params(sc: &Scenario, b_star: &DMatrix<f64>) -> Result<SmcNdoParams, 
 }
 
 /// Iteration budget of [`max_real_eigenvalue`]: the library's bounded Schur iteration
-/// ([`smc_lmi::EIGEN_MAX_SWEEPS`]), far above what a converging QR iteration needs.
-pub const SCHUR_MAX_ITER: usize = smc_lmi::EIGEN_MAX_SWEEPS;
+/// ([`smc_linalg::EIGEN_MAX_SWEEPS`]), far above what a converging QR iteration needs.
+pub const SCHUR_MAX_ITER: usize = smc_linalg::EIGEN_MAX_SWEEPS;
 
-/// The largest real part of the eigenvalues of `m`, or None when the bounded Schur iteration
-/// ([`smc_lmi::eigenvalues_bounded`]) does not converge within [`SCHUR_MAX_ITER`] sweeps.
+/// The largest real part of the eigenvalues of `m` ([`smc_linalg::spectral_abscissa`]), or None
+/// when it cannot be computed (the bounded Schur iteration does not converge within
+/// [`SCHUR_MAX_ITER`] sweeps).
 ///
-/// nalgebra's `complex_eigenvalues` runs the same iteration *without* a limit and loops forever
-/// on some inputs: the fuzz generator of `tests/fuzz_scenarios.rs` found an n = 4, m = 3 plant
-/// whose −L B* = −ℓ(BᵀB)⁻¹BᵀB, numerically ℓ I plus rounding, never converges.
+/// The fuzz generator of `tests/fuzz_scenarios.rs` found an n = 4, m = 3 plant whose
+/// −L B* = −ℓ(BᵀB)⁻¹BᵀB, numerically ℓ I plus rounding, makes the unbounded iteration hang.
 pub fn max_real_eigenvalue(m: &DMatrix<f64>) -> Option<f64> {
-    smc_lmi::eigenvalues_bounded(m)
-        .map(|ev| ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
+    smc_linalg::spectral_abscissa(m).ok()
 }
 
 /// The error for a matrix whose eigenvalues could not be computed (see [`max_real_eigenvalue`]).

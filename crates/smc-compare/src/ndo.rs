@@ -89,13 +89,10 @@ impl<M: NominalModel<f64>> SmcNdo<M> {
         params.switching.validate()?;
         let qb_inv = inverse("Q B*", &(&params.surface * &b))?;
         let lb = &params.observer_gain * &b;
-        // Bounded Schur iteration: nalgebra's `complex_eigenvalues` has no limit and can loop
-        // forever on a matrix that is the identity plus rounding. Non-convergence gives a NaN
-        // abscissa, which the Hurwitz check below rejects.
-        let abscissa = match smc_lmi::eigenvalues_bounded(&(-&lb)) {
-            Some(ev) => ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
-            None => f64::NAN,
-        };
+        // Bounded Schur iteration (nalgebra's `complex_eigenvalues` can loop forever on a
+        // matrix that is the identity plus rounding). Non-convergence gives a NaN abscissa,
+        // which the Hurwitz check below rejects.
+        let abscissa = smc_linalg::spectral_abscissa(&(-&lb)).unwrap_or(f64::NAN);
         let hurwitz = abscissa < 0.0; // false for NaN
         if !hurwitz {
             return Err(CompareError::BadMatrix {

@@ -216,6 +216,17 @@ pub enum LinalgError {
         /// Relative change in the last iteration.
         last_change: f64,
     },
+    /// The bounded Schur iteration of [`crate::eigenvalues_bounded`] did not converge.
+    #[error(
+        "the eigenvalues of a {n}×{n} matrix did not converge in {sweeps} QR sweeps (the matrix \
+         is numerically too close to a degenerate case, e.g. a multiple of I plus rounding)"
+    )]
+    EigenvaluesNoConvergence {
+        /// Size of the matrix.
+        n: usize,
+        /// The sweep limit ([`crate::EIGEN_MAX_SWEEPS`]).
+        sweeps: usize,
+    },
     /// A faer decomposition reported failure.
     #[error("the {what} decomposition failed to converge")]
     Decomposition {

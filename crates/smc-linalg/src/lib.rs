@@ -13,6 +13,9 @@
 //!   (Aᵀ X + X A + Q = 0), [`care`] and [`lqr`] (stabilizing Riccati solution, K = R⁻¹BᵀX).
 //! * Design helpers: [`norm2`], [`cond2`], [`symmetric_eigenvalue_bounds`],
 //!   [`symmetric_part_eigenvalue_bounds`], [`pseudo_inverse`], [`numerical_rank`].
+//! * General eigenvalues that cannot hang: [`eigenvalues_bounded`] (Schur iteration with the
+//!   sweep limit [`EIGEN_MAX_SWEEPS`]) and [`spectral_abscissa`] (max Re λ, with a typed error
+//!   for non-convergence).
 //! * [`examples`]: the paper's Duffing–Holmes and Lorenz pairs.
 //!
 //! Not for hot loops: everything here allocates; run it once at design time.
@@ -30,6 +33,7 @@
 
 mod assumptions;
 mod dense;
+mod eigen;
 mod equations;
 mod error;
 pub mod examples;
@@ -46,6 +50,7 @@ pub use dense::{
     cond2, norm2, numerical_rank, pseudo_inverse, symmetric_eigenvalue_bounds,
     symmetric_part_eigenvalue_bounds, EigenBounds, PseudoInverse, RankReport, Tolerance,
 };
+pub use eigen::{eigenvalues_bounded, spectral_abscissa, EIGEN_MAX_SWEEPS};
 pub use equations::{
     care, lqr, lyapunov, lyapunov_observability, CareSolution, LqrSolution, LyapunovSolution,
     CARE_REFINEMENT_STEPS, MAX_SIGN_ITERATIONS, SYMMETRY_TOL,

@@ -4,6 +4,8 @@
 mod common;
 
 use common::*;
+// The independent (unbounded nalgebra) reference, not the crate's own routine.
+use common::spectral_abscissa;
 use nalgebra::{dmatrix, DMatrix, Matrix1, Matrix2};
 use proptest::prelude::*;
 use smc_linalg::*;

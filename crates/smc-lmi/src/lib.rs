@@ -45,29 +45,14 @@ pub use builder::{
 pub use decay::{DecayMargins, DecayRateLmi, RiccatiBackend, StateFeedbackDesign};
 pub use riccati::{care_sign, pbh_uncontrollable_mode, CareSolution, UncontrollableMode};
 
-/// Sweep limit of the bounded eigenvalue iteration used by this crate. nalgebra's
-/// `complex_eigenvalues` iterates without limit and can loop forever on a matrix that is the
-/// identity plus rounding; every eigenvalue computation here goes through
-/// [`eigenvalues_bounded`] instead.
-pub const EIGEN_MAX_SWEEPS: usize = 10_000;
+/// The bounded general eigenvalue routine, owned by `smc-linalg` and re-exported here for
+/// existing callers: every non-symmetric eigenvalue computation of this crate goes through it.
+pub use smc_linalg::{eigenvalues_bounded, EIGEN_MAX_SWEEPS};
 
-/// Eigenvalues of a real square matrix by a Schur iteration bounded by [`EIGEN_MAX_SWEEPS`];
-/// `None` when it does not converge (callers turn that into an error or a NaN margin, never a
-/// hang).
-pub fn eigenvalues_bounded(
-    m: &nalgebra::DMatrix<f64>,
-) -> Option<nalgebra::DVector<nalgebra::Complex<f64>>> {
-    m.clone()
-        .try_schur(f64::EPSILON, EIGEN_MAX_SWEEPS)
-        .map(|s| s.complex_eigenvalues())
-}
-
-/// Largest real part of the eigenvalues, NaN when the bounded iteration does not converge.
+/// Largest real part of the eigenvalues, NaN when it cannot be computed (the bounded iteration
+/// does not converge), so that a margin check `abscissa < 0` fails.
 pub(crate) fn spectral_abscissa(m: &nalgebra::DMatrix<f64>) -> f64 {
-    match eigenvalues_bounded(m) {
-        Some(ev) => ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
-        None => f64::NAN,
-    }
+    smc_linalg::spectral_abscissa(m).unwrap_or(f64::NAN)
 }
 #[cfg(feature = "sdp")]
 pub use sdp::{SdpOptions, SdpOutcome};

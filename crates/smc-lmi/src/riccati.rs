@@ -34,7 +34,7 @@ pub struct UncontrollableMode {
 /// for which `[λI − A, B]` loses rank (relative smallest singular value below `tol`), or `None`.
 ///
 /// With `re_min = 0` this is the stabilisability test of `(A, B)`. Also `None` when the
-/// bounded eigenvalue iteration ([`crate::eigenvalues_bounded`]) does not converge: no
+/// bounded eigenvalue iteration ([`smc_linalg::eigenvalues_bounded`]) does not converge: no
 /// certificate can then be given.
 pub fn pbh_uncontrollable_mode(
     a: &DMatrix<f64>,
@@ -46,7 +46,7 @@ pub fn pbh_uncontrollable_mode(
     let m = b.ncols();
     let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(1.0);
     // No certificate can be given when the bounded eigenvalue iteration fails to converge.
-    let eig = crate::eigenvalues_bounded(a)?;
+    let eig = smc_linalg::eigenvalues_bounded(a)?;
     for &lambda in eig.iter() {
         if lambda.re < re_min - 1e-12 * scale {
             continue;
