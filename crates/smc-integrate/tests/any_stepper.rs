@@ -135,7 +135,6 @@ fn invalid_parameters_are_rejected_at_build() {
     ));
 }
 
-#[cfg(feature = "serde")]
 #[test]
 fn config_serde_round_trip() {
     let r = StepperConfig::Rk4 { h: 1e-4 };

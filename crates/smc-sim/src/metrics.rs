@@ -28,6 +28,7 @@ pub const SETTLE_EPS: [f64; 2] = [1e-2, 1e-3];
 
 /// A "stays below ε" time with the evidence behind it (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SettleTime {
     /// The threshold ε (strict: `value < ε`).
     pub eps: f64,
@@ -77,7 +78,13 @@ impl SettleTime {
 }
 
 /// Figures of one run (see the module docs for the quadrature).
+///
+/// With the `serde` feature it serializes with the keys of the CLI's `metrics.json`: the Rust
+/// field names, except `convergence_time_1e-2` / `_1e-3` (for `convergence_time_1e2` / `_1e3`),
+/// `rhs_evaluations` (`rhs_evals`) and `controller_evaluations` (`controller_evals`), in the
+/// order of the fields.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Metrics {
     /// ε_s used for [`Metrics::reaching_time`].
     pub reach_eps: f64,
@@ -86,17 +93,11 @@ pub struct Metrics {
     pub reaching_time: Option<f64>,
     /// Convergence time for ε = 1e-2: the first grid time `t_k` with `‖z(t_j)‖ < ε` for every
     /// `j ≥ k` (None if never).
+    #[cfg_attr(feature = "serde", serde(rename = "convergence_time_1e-2"))]
     pub convergence_time_1e2: Option<f64>,
     /// The same for ε = 1e-3.
+    #[cfg_attr(feature = "serde", serde(rename = "convergence_time_1e-3"))]
     pub convergence_time_1e3: Option<f64>,
-    /// [`Metrics::reaching_time`] with its dwell (at `reach_eps`).
-    pub reaching: SettleTime,
-    /// Reaching times of ‖s‖ at each ε of [`SETTLE_EPS`] (or the list given to
-    /// [`Metrics::from_record_with_eps`]), with dwell.
-    pub reaching_times: Vec<SettleTime>,
-    /// Convergence times of ‖z‖ at each ε of [`SETTLE_EPS`] (or the given list), with dwell;
-    /// for the default list the times equal `convergence_time_1e2` / `_1e3`.
-    pub convergence: Vec<SettleTime>,
     /// IAE = ∫ ‖z‖ dt.
     pub iae: f64,
     /// ISE = ∫ ‖z‖² dt.
@@ -117,19 +118,30 @@ pub struct Metrics {
     pub final_kappa_hat: Option<f64>,
     /// Right-hand side evaluations (from the stepper's statistics; in continuous mode each is one
     /// plant and one controller evaluation, in sampled-data mode one plant evaluation).
+    #[cfg_attr(feature = "serde", serde(rename = "rhs_evaluations"))]
     pub rhs_evals: u64,
-    /// Controller evaluations outside right-hand sides (grid recording, sample instants).
-    pub controller_evals: u64,
     /// Accepted integrator steps.
     pub accepted_steps: u64,
-    /// Rejected integrator steps (adaptive steppers).
-    pub rejected_steps: u64,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
+    /// [`Metrics::reaching_time`] with its dwell (at `reach_eps`).
+    pub reaching: SettleTime,
+    /// Reaching times of ‖s‖ at each ε of [`SETTLE_EPS`] (or the list given to
+    /// [`Metrics::from_record_with_eps`]), with dwell.
+    pub reaching_times: Vec<SettleTime>,
+    /// Convergence times of ‖z‖ at each ε of [`SETTLE_EPS`] (or the given list), with dwell;
+    /// for the default list the times equal `convergence_time_1e2` / `_1e3`.
+    pub convergence: Vec<SettleTime>,
+    /// Controller evaluations outside right-hand sides (grid recording, sample instants).
+    #[cfg_attr(feature = "serde", serde(rename = "controller_evaluations"))]
+    pub controller_evals: u64,
+    /// Rejected integrator steps (adaptive steppers).
+    pub rejected_steps: u64,
 }
 
 /// Counters of a run that do not come from the record.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RunCounters {
     /// Right-hand side evaluations.
     pub rhs_evals: u64,

@@ -3,7 +3,12 @@
 use crate::error::ConfigError;
 
 /// How the controller is connected to the plant.
+///
+/// With the `serde` feature it is tagged by `kind`: `{ kind = "continuous" }` or
+/// `{ kind = "sampled", ts = …, substeps = … }`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case"))]
 pub enum Mode {
     /// The controller is part of the ODE: evaluated at every right-hand side call (every RK
     /// stage), its memory integrated with the plant state.
@@ -25,6 +30,7 @@ pub enum Mode {
 /// Options of one simulation run. Construct with [`SimOptions::new`] and adjust the public
 /// fields; [`SimOptions::validate`] checks them once.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SimOptions {
     /// Start time t0.
     pub t0: f64,

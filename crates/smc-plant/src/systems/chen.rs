@@ -24,6 +24,7 @@ use crate::{PlantError, RegularFormModel, UncertainPlant, Uncontrolled};
 
 /// Parameters of Chen's system; `Default` gives a = 35, b = 3, c = 28, z(0) = [−10, 0, 37].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChenParams {
     /// a.
     pub a: f64,
@@ -97,6 +98,7 @@ impl ChenParams {
 /// Coefficients of [`ChenUncertainty`]; `Default`: A = [0.5, 0.3], ν = [2, 3] rad/s,
 /// k = 0.2, g = 0.05.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ChenUncertaintyParams {
     /// Amplitudes A1, A2.
     pub amplitude: [f64; 2],

@@ -17,6 +17,7 @@ use crate::{Nonlinearity, PlantError, RegularFormModel, UncertainPlant, Uncontro
 
 /// Parameters of eq. (39); `Default` gives the paper's values.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct DuffingParams {
     /// Linear stiffness c1 (paper: −1, i.e. a double-well potential).
     pub c1: f64,
@@ -120,6 +121,7 @@ impl DuffingParams {
 /// Coefficients of the paper's Duffing uncertainty
 /// `d = A cos(ν t) + k_s sin z1 + k_p z1 z2 + g u`; `Default` gives the paper's values.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct DuffingUncertaintyParams {
     /// A (paper: 1/2).
     pub amplitude: f64,

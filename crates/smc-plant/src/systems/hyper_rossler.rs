@@ -16,7 +16,9 @@
 //! d = 0.05; z(0) = [−10, −6, 0, 10] (a common choice in the literature).
 //!
 //! This system exercises the n − m ≥ 2 case in which the paper's surface-derivative factor
-//! α‖z1‖^(α−1) of eq. (26) is not the exact Jacobian (see DESIGN.md, section 1).
+//! α‖z1‖^(α−1) of eq. (26) is not the exact Jacobian of ψ(z1) = ‖z1‖^(α−1) z1: with two or
+//! more components it is exact along z1 only and misses the transverse directions
+//! (`smc_surface::JacobianForm` offers both).
 //!
 //! Matched uncertainty (ours, for demonstrations):
 //! `d1 = A1 sin(ν1 t) + k sin z1 + g u1`, `d2 = A2 cos(ν2 t) + k sin z2 + g u2`.
@@ -29,6 +31,7 @@ use crate::{Nonlinearity, PlantError, RegularFormModel, UncertainPlant, Uncontro
 
 /// Parameters; `Default` gives a = 0.25, b = 3, c = 0.5, d = 0.05, z(0) = [−10, −6, 0, 10].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HyperRosslerParams {
     /// a.
     pub a: f64,
@@ -130,6 +133,7 @@ impl HyperRosslerParams {
 /// Coefficients of [`HyperRosslerUncertainty`]; `Default`: A = [0.2, 0.2], ν = [1, 2] rad/s,
 /// k = 0.1, g = 0.05.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HyperRosslerUncertaintyParams {
     /// Amplitudes A1, A2.
     pub amplitude: [f64; 2],

@@ -25,6 +25,7 @@ use crate::{Nonlinearity, PlantError, RegularFormModel, UncertainPlant, Uncontro
 
 /// Parameters of eq. (41); `Default` gives the paper's values.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LorenzParams {
     /// Prandtl number a (paper: 8).
     pub a: f64,
@@ -119,6 +120,7 @@ impl LorenzParams {
 /// the paper's p = 1/2 and `G = [[0.1, 0.5], [0, 0.7]]`. The state/time part φ is fixed to
 /// the paper's expression (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LorenzUncertaintyParams {
     /// The power p of ‖s‖ (paper: 1/2).
     pub s_power: f64,
