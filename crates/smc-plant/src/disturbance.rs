@@ -12,7 +12,7 @@ use crate::error::{check_finite, PlantError};
 /// Hot path (once per plant RHS): `‖s‖` is the plain sum of squares when it can neither
 /// overflow nor lose small entries to underflow (else the max-scaled [`norm`]), and `p = ½`
 /// (the paper's Lorenz uncertainty) and `p = 1` avoid `powf`: `sqrt` is correctly rounded, so
-/// the value agrees with `powf` to rounding (profiled: this `powf` was 9 % of an RK4 step).
+/// the value agrees with `powf` to rounding, and `powf` is a noticeable part of an RK4 step.
 #[inline]
 pub(crate) fn surface_norm_pow<T: Real>(s: &[T], p: T) -> T {
     if p == T::zero() {
@@ -37,8 +37,8 @@ pub(crate) fn surface_norm_pow<T: Real>(s: &[T], p: T) -> T {
 }
 
 /// `Σ sᵢ²`, added left to right from 0 as in a plain loop; a sliding variable has m ≤ 3 entries
-/// in most systems, which get straight-line code (the loop's unrolled set-up was a third of the
-/// non-libm cost of the Lorenz uncertainty). Same value bit for bit (`0 + x² = x²`).
+/// in most systems, which get straight-line code (an unrolled loop's set-up costs more than the
+/// few multiplications themselves). Same value bit for bit (`0 + x² = x²`).
 #[inline]
 fn sum_sq<T: Real>(s: &[T]) -> T {
     match *s {
@@ -236,5 +236,46 @@ mod tests {
         // f32 as well
         let t32 = surface_norm_pow(&[3e-30f32, 4e-30], 1.0);
         assert!((t32 - 5e-30).abs() <= 4.0 * f32::EPSILON * 5e-30, "{t32}");
+    }
+}
+
+/// `d = d_inner(k·t, z, u, s)`: the inner disturbance with its time axis scaled by `k`, e.g. to
+/// change the frequency of every periodic term of an uncertainty by the factor `k` without
+/// touching the nominal model (which keeps seeing `t`).
+///
+/// Compose it late, `UncertainPlant::new(model, TimeScaled::new(d, k))`: one evaluation of the
+/// model and one of `d` per right-hand side. With `k = 1` the result is bit-identical to `d`
+/// itself (`1·t = t` exactly). `k` is used as given: a non-finite `k` yields a non-finite `d`,
+/// which the integrator reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeScaled<T, D> {
+    inner: D,
+    k: T,
+}
+
+impl<T: Real, D: Disturbance<T>> TimeScaled<T, D> {
+    /// Evaluates `inner` at time `k·t`.
+    pub fn new(inner: D, k: T) -> Self {
+        Self { inner, k }
+    }
+
+    /// The inner disturbance.
+    pub fn inner(&self) -> &D {
+        &self.inner
+    }
+
+    /// The factor `k` on time.
+    pub fn factor(&self) -> T {
+        self.k
+    }
+}
+
+impl<T: Real, D: Disturbance<T>> Disturbance<T> for TimeScaled<T, D> {
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+    #[inline]
+    fn eval(&self, t: T, z: &[T], input: PlantInput<'_, T>, d: &mut [T]) {
+        self.inner.eval(self.k * t, z, input, d)
     }
 }

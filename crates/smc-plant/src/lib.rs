@@ -10,7 +10,10 @@
 //! * [`RegularFormModel`] is the nominal part `A* z + B* f(t, z)` with a [`Nonlinearity`] f.
 //! * [`UncertainPlant`] composes **any** nominal model with **any** disturbance into the truth
 //!   model; disturbances see `(t, z, u, s)` through [`smc_core::PlantInput`], so the paper's
-//!   Lorenz uncertainty, scaled by ‖s‖^(1/2), is expressible.
+//!   Lorenz uncertainty, scaled by ‖s‖^(1/2), is expressible. Adapters change a disturbance
+//!   before it is composed: [`SurfaceScaled`] (by ‖s‖^p), [`PlusInputGain`] (+ G u),
+//!   [`TimeScaled`] (time axis scaled by k). `Box<dyn Disturbance<T>>` is a disturbance too,
+//!   so a builder can choose one at run time.
 //! * Systems: [`systems::duffing`] (eq. 39–40), [`systems::lorenz`] (eq. 41–42), and two that
 //!   the paper does not use, so the library is not tied to its examples:
 //!   [`systems::chen`] (3 states, 2 inputs) and [`systems::hyper_rossler`] (4 states,
@@ -34,7 +37,7 @@ mod model;
 pub mod systems;
 mod truth;
 
-pub use disturbance::{FnDisturbance, NoDisturbance, PlusInputGain, SurfaceScaled};
+pub use disturbance::{FnDisturbance, NoDisturbance, PlusInputGain, SurfaceScaled, TimeScaled};
 pub use error::PlantError;
 #[cfg(feature = "linalg")]
 pub use general::{GeneralModel, GeneralPlant};
