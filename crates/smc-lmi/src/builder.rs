@@ -517,8 +517,13 @@ mod tests {
         assert!(matches!(p.add(c), Err(LmiError::DimensionMismatch { .. })));
         let c = p
             .constraint(2, Sense::NegativeDefinite)
-            .constant(&dmatrix![f64::NAN, 0.0; 0.0, 1.0]);
-        assert!(matches!(p.add(c), Err(LmiError::NonFinite { .. })));
+            .constant(&dmatrix![1.0, 0.0; f64::INFINITY, 1.0]);
+        let e = p.add(c).unwrap_err();
+        assert!(
+            matches!(e, LmiError::NonFinite { row: 1, col: 0, value, .. } if value == f64::INFINITY),
+            "{e}"
+        );
+        assert!(e.to_string().contains("[(1, 0)] = inf"), "{e}");
     }
 
     #[test]

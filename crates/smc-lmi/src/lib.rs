@@ -79,10 +79,16 @@ pub enum LmiError {
         cols: usize,
     },
     /// A matrix or scalar argument had a NaN or infinite entry.
-    #[error("non-finite value in {what}")]
+    #[error("non-finite value {what}[({row}, {col})] = {value}")]
     NonFinite {
         /// Which argument.
         what: &'static str,
+        /// Row of the first offending entry (0-based; 0 for a scalar).
+        row: usize,
+        /// Column of the first offending entry (0-based; 0 for a scalar).
+        col: usize,
+        /// The offending value (NaN or ±∞).
+        value: f64,
     },
     /// A scalar parameter is outside its admissible range.
     #[error("invalid parameter {name} = {value}: {requirement}")]
@@ -192,10 +198,15 @@ pub(crate) fn check_shape(
 }
 
 pub(crate) fn check_finite(what: &'static str, m: &DMatrix<f64>) -> Result<(), LmiError> {
-    if m.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(LmiError::NonFinite { what })
+    // Column-major order: the first bad entry of the first bad column.
+    match m.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(LmiError::NonFinite {
+            what,
+            row: k % m.nrows(),
+            col: k / m.nrows(),
+            value: m[k],
+        }),
     }
 }
 

@@ -62,11 +62,10 @@ pub enum PlantError {
         /// What was required.
         reason: &'static str,
     },
-    /// The regular-form transform failed (feature `linalg`); the message of
-    /// `smc_linalg::LinalgError`.
+    /// The regular-form transform failed (feature `linalg`): the error of `smc-linalg`.
     #[cfg(feature = "linalg")]
     #[error("regular-form transform failed: {0}")]
-    Transform(std::string::String),
+    Transform(#[from] smc_linalg::LinalgError),
 }
 
 /// Checks that all values are finite.

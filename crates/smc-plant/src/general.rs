@@ -58,7 +58,7 @@ impl<F: Nonlinearity<f64>> GeneralModel<F> {
         C2: Dim,
         S2: RawStorage<f64, R2, C2>,
     {
-        let rf = RegularForm::new(a, b).map_err(|e| PlantError::Transform(e.to_string()))?;
+        let rf = RegularForm::new(a, b)?;
         let (n, m) = (rf.n(), rf.m());
         if f.dim() != m {
             return Err(PlantError::DimensionMismatch {

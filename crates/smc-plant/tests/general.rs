@@ -225,7 +225,19 @@ fn construction_errors_carry_the_numbers() {
     // rank-deficient B (second column = 2 × first): Assumption 2 fails in smc-linalg
     let b = DMatrix::from_row_slice(4, 2, &[1.0, 2.0, 0.5, 1.0, -1.0, -2.0, 0.3, 0.6]);
     match GeneralModel::new(&a4(), &b, ZeroNonlinearity { m: 2 }) {
-        Err(PlantError::Transform(msg)) => assert!(!msg.is_empty()),
+        Err(PlantError::Transform(e)) => {
+            // The smc-linalg error is kept (as the source), not flattened into text.
+            assert!(
+                matches!(
+                    e,
+                    smc_linalg::LinalgError::RankDeficientInput { rank: 1, m: 2, .. }
+                ),
+                "{e}"
+            );
+            let err = PlantError::Transform(e.clone());
+            let src = std::error::Error::source(&err).expect("a source");
+            assert_eq!(src.to_string(), e.to_string());
+        }
         other => panic!("expected a transform error, got {other:?}"),
     }
     // f of the wrong length
@@ -257,7 +269,11 @@ fn construction_errors_carry_the_numbers() {
     a[(2, 1)] = f64::NAN;
     assert!(matches!(
         GeneralModel::new(&a, &b4(), ZeroNonlinearity { m: 2 }),
-        Err(PlantError::Transform(_))
+        Err(PlantError::Transform(smc_linalg::LinalgError::NonFinite {
+            row: 2,
+            col: 1,
+            ..
+        }))
     ));
     // wrong vector length on conversion
     let m = GeneralModel::new(&a4(), &b4(), ZeroNonlinearity { m: 2 }).unwrap();

@@ -20,7 +20,10 @@ pub enum ConfigError {
     /// An option is out of its admissible range.
     #[error("invalid option {name} = {value}: {requirement}")]
     InvalidOption {
-        /// Name of the option (`"dt_out"`, `"ts"`, …).
+        /// The option: the name of the [`crate::SimOptions`] field (`"t0"`, `"t_final"`,
+        /// `"dt_out"`, `"divergence_bound"`, `"max_steps"`, `"max_wall_seconds"`,
+        /// `"reach_eps"`) or of the [`crate::Mode::Sampled`] field (`"ts"`, `"substeps"`).
+        /// [`ConfigError::option`] gives it for every variant that concerns an option.
         name: &'static str,
         /// The value given.
         value: f64,
@@ -53,6 +56,23 @@ pub enum ConfigError {
         /// The limit.
         max: u64,
     },
+}
+
+impl ConfigError {
+    /// The option this error is about, named as the [`crate::SimOptions`] (or
+    /// [`crate::Mode::Sampled`]) field, so that callers can map it to their own keys without
+    /// reading the message: the `name` of [`ConfigError::InvalidOption`], `"dt_out"` for
+    /// [`ConfigError::GridTooLarge`] (the spacing that makes the grid too fine) and
+    /// `"divergence_bound"` for [`ConfigError::InitialBeyondBound`]. `None` for the errors about
+    /// the plant, the controller or the initial values themselves.
+    pub fn option(&self) -> Option<&'static str> {
+        match self {
+            ConfigError::InvalidOption { name, .. } => Some(name),
+            ConfigError::GridTooLarge { .. } => Some("dt_out"),
+            ConfigError::InitialBeyondBound { .. } => Some("divergence_bound"),
+            ConfigError::DimensionMismatch { .. } | ConfigError::NonFiniteInitial { .. } => None,
+        }
+    }
 }
 
 /// Which signal turned non-finite.
@@ -143,12 +163,13 @@ pub enum Fault {
     },
     /// Any other integrator error (dimension mismatch between the stepper and the system,
     /// invalid stepper parameter), reported at time `t`.
-    #[error("integrator error at t = {t}: {message}")]
+    #[error("integrator error at t = {t}: {source}")]
     Integrator {
         /// Time reached.
         t: f64,
-        /// The integrator's error message (the [`smc_integrate::IntegrateError`] rendered).
-        message: String,
+        /// The integrator's error.
+        #[source]
+        source: smc_integrate::IntegrateError,
     },
 }
 

@@ -287,7 +287,7 @@ impl Run<'_> {
             },
             other => Fault::Integrator {
                 t: self.t_prev,
-                message: other.to_string(),
+                source: other,
             },
         }
     }

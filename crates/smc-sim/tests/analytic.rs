@@ -600,6 +600,50 @@ fn config_errors_carry_numbers() {
     let mut eu = Euler::new(0.1, 3).unwrap();
     let out = sim.run(&mut eu, &[1.0]).unwrap();
     assert!(matches!(out.stop.fault(), Some(Fault::Integrator { t, .. }) if *t == 0.0));
+    // ... keeping the integrator's error itself as the source
+    let fault = out.stop.fault().unwrap();
+    assert!(matches!(
+        fault,
+        Fault::Integrator {
+            source: smc_integrate::IntegrateError::DimensionMismatch {
+                expected: 3,
+                got: 1,
+                ..
+            },
+            ..
+        }
+    ));
+    let src = std::error::Error::source(fault).expect("a source");
+    assert!(fault.to_string().ends_with(&src.to_string()), "{fault}");
+}
+
+#[test]
+fn config_errors_name_their_option() {
+    let opt = |o: SimOptions| o.validate().unwrap_err().option();
+    assert_eq!(opt(SimOptions::new(0.0, -1.0, 0.1)), Some("t_final"));
+    assert_eq!(opt(SimOptions::new(0.0, 1.0, 0.0)), Some("dt_out"));
+    let mut o = SimOptions::new(0.0, 1.0, 0.1);
+    o.divergence_bound = -1.0;
+    assert_eq!(opt(o), Some("divergence_bound"));
+    let mut o = SimOptions::new(0.0, 1.0, 0.1);
+    o.reach_eps = f64::NAN;
+    assert_eq!(opt(o), Some("reach_eps"));
+    let o = SimOptions::new(0.0, 1.0, 0.1).with_mode(Mode::Sampled {
+        ts: -1.0,
+        substeps: 1,
+    });
+    assert_eq!(opt(o), Some("ts"));
+    let mut o = SimOptions::new(0.0, 1.0, 1e-9);
+    o.max_grid_points = 100;
+    let e = o.validate().unwrap_err();
+    assert!(matches!(e, ConfigError::GridTooLarge { .. }));
+    assert_eq!(e.option(), Some("dt_out"));
+    let e = ConfigError::NonFiniteInitial {
+        what: "z0",
+        index: 0,
+        value: f64::NAN,
+    };
+    assert_eq!(e.option(), None);
 }
 
 /// Metrics on a hand-made record: ‖z‖ = [1, 0.5, 0.005, 0.02, 0.005, 0.0005] at t = 0..5,
