@@ -350,6 +350,14 @@ impl smc::core::NominalModel<f64> for HandLorenzModel {
     }
 }
 
+impl smc::core::ModelDims for HandLorenzModel {
+    type N = U3;
+    type M = U2;
+    fn dims(&self) -> (U3, U2) {
+        (U3, U2)
+    }
+}
+
 /// The paper's Lorenz controller (fixed size) over the user-written [`HandLorenzModel`].
 pub fn lorenz_paper_handmodel() -> SlidingModeController<
     f64,

@@ -10,35 +10,25 @@
 
 use core::ops::Range;
 
-use smc_core::{sat, sgn, sig_half, Real, StateLabel};
+use smc_core::{sgn, sig_half, Real, StateLabel};
 
 use crate::error::{check_dim, non_negative, positive, to_real, ControlError};
 use crate::law::{indexed, LawContext, ReachingLaw};
 
-/// The switching function `ψ` of a first-order law `r = K ψ(s) + q s` (component-wise).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Switching {
-    /// `ψ(s_i) = sgn(s_i)` with `sgn(0) = 0` ([`smc_core::sgn`]).
-    Sign,
-    /// Boundary layer of width `phi > 0`: `ψ(s_i) = sat(s_i/φ)` ([`smc_core::sat`]).
-    Saturation {
-        /// Boundary-layer width φ.
-        phi: f64,
-    },
-    /// `ψ(s_i) = tanh(s_i/φ)`, `phi > 0`.
-    Tanh {
-        /// Width φ of the smooth switching region.
-        phi: f64,
-    },
-}
+/// The switching function `ψ` of a first-order law `r = K ψ(s) + q s`; one definition for
+/// the workspace, in `smc-core`.
+pub use smc_core::Switching;
 
 /// Parameters of [`FirstOrderSmc`].
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FirstOrderSmcParams {
     /// Switching gain `K > 0`.
     pub k: f64,
     /// Proportional gain `q ≥ 0` of the constant-plus-proportional reaching law (Gao & Hung);
-    /// 0 gives the classical `r = K ψ(s)`.
+    /// 0 gives the classical `r = K ψ(s)`. Serde: optional (default 0), alias `k_lin`.
+    #[cfg_attr(feature = "serde", serde(default, alias = "k_lin"))]
     pub proportional: f64,
     /// The switching function.
     pub switching: Switching,
@@ -63,10 +53,8 @@ impl<T: Real> FirstOrderSmc<T> {
     /// Validates `K > 0`, `q ≥ 0`, `φ > 0` (all finite), `m ≥ 1`.
     pub fn new(m: usize, p: FirstOrderSmcParams) -> Result<Self, ControlError> {
         check_dim(m)?;
-        let phi = match p.switching {
-            Switching::Sign => 1.0,
-            Switching::Saturation { phi } | Switching::Tanh { phi } => positive("phi", phi)?,
-        };
+        p.switching.validate()?;
+        let phi = p.switching.width().unwrap_or(1.0);
         Ok(Self {
             m,
             k: to_real("k", positive("k", p.k)?)?,
@@ -97,11 +85,7 @@ impl<T: Real> ReachingLaw<T> for FirstOrderSmc<T> {
     fn init(&self, _w0: &mut [T]) {}
     fn eval(&mut self, _ctx: &LawContext<T>, s: &[T], _w: &[T], r: &mut [T], _dw: &mut [T]) {
         for (ri, &si) in r.iter_mut().zip(s) {
-            let psi = match self.kind {
-                Switching::Sign => sgn(si),
-                Switching::Saturation { .. } => sat(si, self.phi),
-                Switching::Tanh { .. } => (si / self.phi).tanh(),
-            };
+            let psi = self.kind.eval_with_width(si, self.phi);
             *ri = self.k * psi + self.q * si;
         }
     }
@@ -116,6 +100,8 @@ impl<T: Real> ReachingLaw<T> for FirstOrderSmc<T> {
 
 /// Gains of the classical super-twisting algorithm (Levant 1993), component-wise:
 /// `r_i = k1 |s_i|^(1/2) sgn(s_i) − v_i`, `v̇_i = −k2 sgn(s_i)`.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SuperTwistingGains {
     /// Gain `k1 > 0` of `sig^(1/2)(s)`.
@@ -126,6 +112,7 @@ pub struct SuperTwistingGains {
 
 /// Result of [`SuperTwistingGains::check`]: the Moreno–Osorio sufficient condition with all
 /// the numbers.
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SuperTwistingReport {
     /// The gains checked.
@@ -307,6 +294,8 @@ impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
 }
 
 /// Parameters of the adaptive-gain super-twisting law of Shtessel, Taleb & Plestan (2012).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptiveStaParams {
     /// `ω1 > 0`.
@@ -442,6 +431,7 @@ impl<T: Real> ReachingLaw<T> for AdaptiveSuperTwisting<T> {
 
 /// Result of [`AdaptiveStaParams::check`]: the gain conditions of the Shtessel–Taleb–Plestan
 /// law in the parameterisation of [`AdaptiveSuperTwisting`], with all the numbers.
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptiveStaReport {
     /// The bound `L` on `|ρ̇|` (per component) the check was made for.

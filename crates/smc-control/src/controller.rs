@@ -2,12 +2,17 @@
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimDiff, DimMin, DimSub, OMatrix, OVector, U1};
-use smc_core::{ControlOutput, Controller, NominalModel, Real, SlidingSurface, StateLabel};
+use smc_core::{
+    ControlOutput, Controller, ModelDims, NominalModel, Real, SlidingSurface, StateLabel,
+};
 
 use crate::error::{positive, ControlError};
 use crate::law::{LawContext, ReachingLaw};
 
-/// How the controller keeps the integral state σ (or `v`) from winding up under saturation.
+/// How the controller keeps the integral state σ (or `v`) from winding up under saturation
+/// (serde: kebab-case, `"none"`, `"conditional-integration"`).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum AntiWindup {
     /// Integrate σ regardless of saturation.
@@ -20,15 +25,26 @@ pub enum AntiWindup {
 }
 
 /// Actuator saturation `|u_i| ≤ u_max` (not in the paper).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Saturation {
     /// The bound `u_max > 0` on every input.
     pub u_max: f64,
-    /// The anti-windup rule for the law's integral state.
+    /// The anti-windup rule for the law's integral state (serde: optional, default
+    /// [`AntiWindup::ConditionalIntegration`]).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub anti_windup: AntiWindup,
     /// When `true`, the adaptive gains (κ̂, α) are frozen (`ẇ = 0`) while any input saturates:
-    /// the gain cannot help while the actuator is at its limit.
+    /// the gain cannot help while the actuator is at its limit (serde: optional, default
+    /// `true`, as [`Saturation::new`]).
+    #[cfg_attr(feature = "serde", serde(default = "default_true"))]
     pub freeze_adaptation: bool,
+}
+
+#[cfg(feature = "serde")]
+fn default_true() -> bool {
+    true
 }
 
 impl Saturation {
@@ -42,7 +58,10 @@ impl Saturation {
     }
 }
 
-/// Construction options of [`SlidingModeController`].
+/// Construction options of [`SlidingModeController`] (serde: every field optional, defaults as
+/// [`ControllerOptions::default`]).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerOptions {
     /// Largest admissible 2-norm condition number of `QB*` (default `1e8`).
@@ -108,6 +127,39 @@ impl<T, S, Nm, R, N, M> SlidingModeController<T, S, Nm, R, N, M>
 where
     T: Real,
     S: SlidingSurface<T>,
+    Nm: NominalModel<T> + ModelDims<N = N, M = M>,
+    R: ReachingLaw<T>,
+    N: Dim,
+    M: Dim + DimMin<M, Output = M> + DimSub<U1>,
+    DefaultAllocator: Allocator<N>
+        + Allocator<M>
+        + Allocator<M, M>
+        + Allocator<M, N>
+        + Allocator<N, M>
+        + Allocator<DimDiff<M, U1>>,
+{
+    /// Builds the controller of eq. (26) with [`ControllerOptions::default`]; the dimension
+    /// types `N`, `M` are the model's ([`ModelDims`]).
+    pub fn new(surface: S, model: Nm, law: R) -> Result<Self, ControlError> {
+        Self::with_options(surface, model, law, ControllerOptions::default())
+    }
+
+    /// Builds the controller of eq. (26) with the given options; `N`, `M` are the model's
+    /// ([`ModelDims`]). The checks are those of [`SlidingModeController::with_dims`].
+    pub fn with_options(
+        surface: S,
+        model: Nm,
+        law: R,
+        options: ControllerOptions,
+    ) -> Result<Self, ControlError> {
+        Self::with_dims(surface, model, law, options)
+    }
+}
+
+impl<T, S, Nm, R, N, M> SlidingModeController<T, S, Nm, R, N, M>
+where
+    T: Real,
+    S: SlidingSurface<T>,
     Nm: NominalModel<T>,
     R: ReachingLaw<T>,
     N: Dim,
@@ -119,51 +171,18 @@ where
         + Allocator<N, M>
         + Allocator<DimDiff<M, U1>>,
 {
-    /// Builds the controller with [`ControllerOptions::default`].
-    pub fn new(surface: S, model: Nm, law: R) -> Result<Self, ControlError> {
-        Self::with_options(surface, model, law, ControllerOptions::default())
-    }
-
-    /// Builds the controller. Checks, with errors carrying the numbers: the dimensions of the
-    /// surface, the model, the law and `N`, `M` agree (`1 ≤ m ≤ n`); `Q` and `B*` are finite;
-    /// the z1 rows of `B*` vanish (regular form, eq. 7); `QB*` is invertible with 2-norm
-    /// condition number `≤ max_condition`; `u_max > 0`.
-    pub fn with_options(
+    /// Builds the controller of eq. (26) with explicitly chosen dimension types `N`, `M` (for a
+    /// model that does not implement [`ModelDims`]). Checks, with errors carrying the numbers:
+    /// the dimensions of the surface, the model, the law and `N`, `M` agree (`1 ≤ m ≤ n`); `Q`
+    /// and `B*` are finite; the z1 rows of `B*` vanish (regular form, eq. 7); `QB*` is
+    /// invertible with 2-norm condition number `≤ max_condition`; `u_max > 0`.
+    pub fn with_dims(
         surface: S,
         model: Nm,
         law: R,
         options: ControllerOptions,
     ) -> Result<Self, ControlError> {
-        let n = surface.state_dim();
-        let m = surface.surface_dim();
-        let mismatch = |what, expected, found| {
-            if expected == found {
-                Ok(())
-            } else {
-                Err(ControlError::DimensionMismatch {
-                    what,
-                    expected,
-                    found,
-                })
-            }
-        };
-        if m == 0 || m > n {
-            return Err(ControlError::DimensionMismatch {
-                what: "surface_dim m (need 1 <= m <= n = state_dim)",
-                expected: n,
-                found: m,
-            });
-        }
-        mismatch("surface unactuated_dim", n - m, surface.unactuated_dim())?;
-        mismatch("model state_dim", n, model.state_dim())?;
-        mismatch("model input_dim", m, model.input_dim())?;
-        mismatch("law dim", m, law.dim())?;
-        if let Some(k) = N::try_to_usize() {
-            mismatch("state dimension type N", k, n)?;
-        }
-        if let Some(k) = M::try_to_usize() {
-            mismatch("input dimension type M", k, m)?;
-        }
+        let (n, m) = check_dims::<T, N, M>(&surface, &model, &law)?;
         let nd = N::from_usize(n);
         let md = M::from_usize(m);
 
@@ -172,78 +191,11 @@ where
         surface.linear_part(qbuf.as_mut_slice());
         let mut bbuf = OMatrix::<T, N, M>::zeros_generic(nd, md);
         model.input_matrix(bbuf.as_mut_slice());
-        for ((i, j), v) in qbuf.iter().enumerate().map(|(k, v)| ((k % m, k / m), v)) {
-            if !v.is_finite() {
-                return Err(ControlError::NonFinite {
-                    what: "Q",
-                    row: i,
-                    col: j,
-                    value: v.to_f64(),
-                });
-            }
-        }
-        let mut scale = 0.0f64;
-        for ((i, j), v) in bbuf.iter().enumerate().map(|(k, v)| ((k % n, k / n), v)) {
-            if !v.is_finite() {
-                return Err(ControlError::NonFinite {
-                    what: "B*",
-                    row: i,
-                    col: j,
-                    value: v.to_f64(),
-                });
-            }
-            scale = scale.max(v.to_f64().abs());
-        }
-        let eps = T::default_epsilon().to_f64();
-        let rel = positive("regular_form_tol", options.regular_form_tol)?.max(16.0 * eps);
-        let tol = rel * scale;
-        for j in 0..m {
-            for i in 0..n - m {
-                let v = bbuf[(i, j)].to_f64();
-                if f64::abs(v) > tol {
-                    return Err(ControlError::NotRegularForm {
-                        row: i,
-                        col: j,
-                        value: v,
-                        tolerance: tol,
-                        scale,
-                    });
-                }
-            }
-        }
+        check_finite("Q", qbuf.as_slice(), m)?;
+        let scale = check_finite("B*", bbuf.as_slice(), n)?;
+        check_regular_form(&bbuf, n, m, scale, options.regular_form_tol)?;
         let qb: OMatrix<T, M, M> = &qbuf * &bbuf;
-
-        let threshold = positive("max_condition", options.max_condition)?;
-        let sv = qb.clone().singular_values();
-        let mut smax = T::zero();
-        let mut smin = T::max_value().unwrap_or_else(|| T::lit(f64::MAX));
-        for &x in sv.iter() {
-            if x > smax {
-                smax = x;
-            }
-            if x < smin {
-                smin = x;
-            }
-        }
-        let (smax_f, smin_f) = (smax.to_f64(), smin.to_f64());
-        let condition = if smin_f > 0.0 {
-            smax_f / smin_f
-        } else {
-            f64::INFINITY
-        };
-        let ill = ControlError::IllConditioned {
-            condition,
-            threshold,
-            sigma_max: smax_f,
-            sigma_min: smin_f,
-        };
-        if condition.is_nan() || condition > threshold {
-            return Err(ill);
-        }
-        let qb_inv = match qb.clone().try_inverse() {
-            Some(inv) if inv.iter().all(|x| x.is_finite()) => inv,
-            _ => return Err(ill),
-        };
+        let (qb_inv, smax, condition) = invert_conditioned(&qb, options.max_condition)?;
 
         let saturation = match options.saturation {
             Some(sat) => Some((
@@ -269,6 +221,138 @@ where
             r: OVector::<T, M>::zeros_generic(md, U1),
             p: OVector::<T, M>::zeros_generic(md, U1),
         })
+    }
+}
+
+/// `(n, m)` after checking that surface, model, law and the dimension types agree and
+/// `1 ≤ m ≤ n`.
+fn check_dims<T: Real, N: Dim, M: Dim>(
+    surface: &impl SlidingSurface<T>,
+    model: &impl NominalModel<T>,
+    law: &impl ReachingLaw<T>,
+) -> Result<(usize, usize), ControlError> {
+    let n = surface.state_dim();
+    let m = surface.surface_dim();
+    let mismatch = |what, expected, found| {
+        if expected == found {
+            Ok(())
+        } else {
+            Err(ControlError::DimensionMismatch {
+                what,
+                expected,
+                found,
+            })
+        }
+    };
+    if m == 0 || m > n {
+        return Err(ControlError::DimensionMismatch {
+            what: "surface_dim m (need 1 <= m <= n = state_dim)",
+            expected: n,
+            found: m,
+        });
+    }
+    mismatch("surface unactuated_dim", n - m, surface.unactuated_dim())?;
+    mismatch("model state_dim", n, model.state_dim())?;
+    mismatch("model input_dim", m, model.input_dim())?;
+    mismatch("law dim", m, law.dim())?;
+    if let Some(k) = N::try_to_usize() {
+        mismatch("state dimension type N", k, n)?;
+    }
+    if let Some(k) = M::try_to_usize() {
+        mismatch("input dimension type M", k, m)?;
+    }
+    Ok((n, m))
+}
+
+/// Checks a column-major matrix with `rows` rows is finite; returns its largest absolute entry.
+fn check_finite<T: Real>(what: &'static str, data: &[T], rows: usize) -> Result<f64, ControlError> {
+    let mut scale = 0.0f64;
+    for (k, v) in data.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(ControlError::NonFinite {
+                what,
+                row: k % rows,
+                col: k / rows,
+                value: v.to_f64(),
+            });
+        }
+        scale = scale.max(v.to_f64().abs());
+    }
+    Ok(scale)
+}
+
+/// The regular form of eq. (7): the first n − m rows of `B*` vanish up to
+/// `max(regular_form_tol, 16 ε) · max|B*|`.
+fn check_regular_form<T: Real, N: Dim, M: Dim>(
+    b: &OMatrix<T, N, M>,
+    n: usize,
+    m: usize,
+    scale: f64,
+    regular_form_tol: f64,
+) -> Result<(), ControlError>
+where
+    DefaultAllocator: Allocator<N, M>,
+{
+    let eps = T::default_epsilon().to_f64();
+    let rel = positive("regular_form_tol", regular_form_tol)?.max(16.0 * eps);
+    let tol = rel * scale;
+    for j in 0..m {
+        for i in 0..n - m {
+            let v = b[(i, j)].to_f64();
+            if f64::abs(v) > tol {
+                return Err(ControlError::NotRegularForm {
+                    row: i,
+                    col: j,
+                    value: v,
+                    tolerance: tol,
+                    scale,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `((QB*)⁻¹, ‖QB*‖₂, cond₂(QB*))`, or [`ControlError::IllConditioned`] when the condition
+/// number exceeds `max_condition` (or the inverse is not finite).
+fn invert_conditioned<T: Real, M>(
+    qb: &OMatrix<T, M, M>,
+    max_condition: f64,
+) -> Result<(OMatrix<T, M, M>, T, f64), ControlError>
+where
+    M: Dim + DimMin<M, Output = M> + DimSub<U1>,
+    DefaultAllocator: Allocator<M> + Allocator<M, M> + Allocator<DimDiff<M, U1>>,
+{
+    let threshold = positive("max_condition", max_condition)?;
+    let sv = qb.clone().singular_values();
+    let mut smax = T::zero();
+    let mut smin = T::max_value().unwrap_or_else(|| T::lit(f64::MAX));
+    for &x in sv.iter() {
+        if x > smax {
+            smax = x;
+        }
+        if x < smin {
+            smin = x;
+        }
+    }
+    let (smax_f, smin_f) = (smax.to_f64(), smin.to_f64());
+    let condition = if smin_f > 0.0 {
+        smax_f / smin_f
+    } else {
+        f64::INFINITY
+    };
+    let ill = ControlError::IllConditioned {
+        condition,
+        threshold,
+        sigma_max: smax_f,
+        sigma_min: smin_f,
+    };
+    if condition.is_nan() || condition > threshold {
+        return Err(ill);
+    }
+    match qb.clone().try_inverse() {
+        Some(inv) if inv.iter().all(|x| x.is_finite()) => Ok((inv, smax, condition)),
+        _ => Err(ill),
     }
 }
 

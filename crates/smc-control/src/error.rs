@@ -73,6 +73,28 @@ pub enum ControlError {
     },
 }
 
+impl ControlError {
+    /// The name of the offending scalar parameter (the field name of the parameter struct, e.g.
+    /// `"k1"`, `"kappa_hat0"`, `"phi"`, `"u_max"`), so a caller can map the error to its own input
+    /// key; `None` for errors about dimensions or matrices.
+    pub fn param(&self) -> Option<&'static str> {
+        match self {
+            ControlError::InvalidParameter { name, .. } => Some(name),
+            _ => None,
+        }
+    }
+}
+
+impl From<smc_core::InvalidSwitching> for ControlError {
+    fn from(e: smc_core::InvalidSwitching) -> Self {
+        ControlError::InvalidParameter {
+            name: e.param,
+            value: e.value,
+            requirement: e.requirement,
+        }
+    }
+}
+
 /// Checks `value` is finite and strictly positive.
 pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, ControlError> {
     if value.is_finite() && value > 0.0 {

@@ -10,6 +10,8 @@ use crate::law::{indexed, scalar, LawContext, ReachingLaw};
 
 /// Gains of the paper's law, eq. (26)–(28): `k1, k2, k3, δ > 0` and the initial adaptive gain
 /// `κ̂(0) ≥ 0`. Plain data; validated by [`PaperAsta::new`].
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PaperAstaGains {
     /// `k1` of eq. (26): gain of the `‖s‖^(-1/2) s` term.
@@ -20,7 +22,9 @@ pub struct PaperAstaGains {
     pub k3: f64,
     /// `δ` of eq. (28): `κ̂̇ = ‖QB*‖ ‖s‖^(1/2) / (2δ)`.
     pub delta: f64,
-    /// `κ̂(0)`, the initial adaptive gain (the paper uses 1.0 in both examples).
+    /// `κ̂(0)`, the initial adaptive gain (the paper uses 1.0 in both examples). Serde alias
+    /// `kappa0`.
+    #[cfg_attr(feature = "serde", serde(alias = "kappa0"))]
     pub kappa_hat0: f64,
 }
 
@@ -58,6 +62,10 @@ impl PaperAstaGains {
 ///
 /// Theorem 2's bound (38) holds only outside the dead zone, without leakage and below the bound;
 /// with the safeguards the guarantee is ultimate boundedness, not convergence of `s` to 0.
+///
+/// Serde: every field is optional and defaults to the [`Default`] (no safeguard).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptationSafeguards {
     /// Dead-zone radius `ε ≥ 0` on `‖s‖`.
@@ -338,6 +346,8 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
 }
 
 /// Gains of the multivariable (unit-vector) super-twisting law: `k1, k2, k3 > 0`.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UnitVectorStaGains {
     /// Gain of `‖s‖^(-1/2) s`.

@@ -24,8 +24,10 @@
 pub use nalgebra;
 
 pub mod num;
+pub mod switching;
 
 pub use num::{norm, sat, sgn, sig, sig_half, unit_pow, FractionalPower, PowerPlan};
+pub use switching::{InvalidSwitching, Switching};
 
 /// The scalar type of the workspace: a real field that is `Copy` (`f32`, `f64`).
 ///
@@ -73,6 +75,18 @@ pub trait NominalModel<T: Real> {
     fn drift(&self, t: T, z: &[T], out: &mut [T]);
     /// The constant input matrix `B* = [0; B2]` of eq. (7), column-major n×m, into `out`.
     fn input_matrix(&self, out: &mut [T]);
+}
+
+/// The nalgebra dimension types of a model (`Const<K>` for sizes fixed at compile time, `Dyn`
+/// for runtime sizes), so that code built on it — a controller, a truth-plant wrapper — can
+/// size its buffers from the model's type instead of being told the sizes again.
+pub trait ModelDims {
+    /// The state dimension type (`Const<N>` or `Dyn`).
+    type N: nalgebra::Dim;
+    /// The input dimension type.
+    type M: nalgebra::Dim;
+    /// The dimension values (n, m).
+    fn dims(&self) -> (Self::N, Self::M);
 }
 
 /// The signals a truth model may see besides its own state: the applied input and the
@@ -204,6 +218,42 @@ mod boxed {
         }
         fn input_matrix(&self, out: &mut [T]) {
             (**self).input_matrix(out)
+        }
+    }
+
+    /// A boxed model chosen at run time has runtime sizes: `N = M = Dyn`.
+    impl<T: Real> ModelDims for Box<dyn NominalModel<T>> {
+        type N = nalgebra::Dyn;
+        type M = nalgebra::Dyn;
+        fn dims(&self) -> (nalgebra::Dyn, nalgebra::Dyn) {
+            (
+                nalgebra::Dyn(self.state_dim()),
+                nalgebra::Dyn(self.input_dim()),
+            )
+        }
+    }
+
+    /// As for `Box<dyn NominalModel<T>>`: `N = M = Dyn`.
+    impl<T: Real> ModelDims for Box<dyn NominalModel<T> + Send> {
+        type N = nalgebra::Dyn;
+        type M = nalgebra::Dyn;
+        fn dims(&self) -> (nalgebra::Dyn, nalgebra::Dyn) {
+            (
+                nalgebra::Dyn(self.state_dim()),
+                nalgebra::Dyn(self.input_dim()),
+            )
+        }
+    }
+
+    /// As for `Box<dyn NominalModel<T>>`: `N = M = Dyn`.
+    impl<T: Real> ModelDims for Box<dyn NominalModel<T> + Send + Sync> {
+        type N = nalgebra::Dyn;
+        type M = nalgebra::Dyn;
+        fn dims(&self) -> (nalgebra::Dyn, nalgebra::Dyn) {
+            (
+                nalgebra::Dyn(self.state_dim()),
+                nalgebra::Dyn(self.input_dim()),
+            )
         }
     }
 

@@ -59,16 +59,9 @@ impl<T: Real, F: Fn(T, &[T], &mut [T])> Nonlinearity<T> for FnNonlinearity<F> {
     }
 }
 
-/// The nalgebra dimension types of a model, so that wrappers (e.g.
-/// [`crate::UncertainPlant`]) can size their scratch without allocating per call.
-pub trait ModelDims {
-    /// The state dimension type (`Const<N>` or `Dyn`).
-    type N: Dim;
-    /// The input dimension type.
-    type M: Dim;
-    /// The dimension values (n, m).
-    fn dims(&self) -> (Self::N, Self::M);
-}
+/// The nalgebra dimension types of a model; defined in `smc-core` (so that controllers can infer
+/// their sizes from it) and re-exported here.
+pub use smc_core::ModelDims;
 
 /// The nominal model `ż = A* z + B* f(t, z) + B* u` of eq. (5) in regular form (eq. 6–8):
 ///
