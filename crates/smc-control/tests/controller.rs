@@ -12,6 +12,14 @@ use smc_surface::{DuffingSurface, LinearSurface, LorenzSurface};
 /// Λ = 5.2, α = 0.85, Γ = 8.0, z0 = [1, −5]; f = −z1³ + l cos(ωt), l = 3.97, ω = 0.68.
 #[derive(Clone)]
 struct Duffing;
+impl smc_core::ModelDims for Duffing {
+    type N = Const<2>;
+    type M = Const<1>;
+    fn dims(&self) -> (Const<2>, Const<1>) {
+        (Const, Const)
+    }
+}
+
 impl smc_core::NominalModel<f64> for Duffing {
     fn state_dim(&self) -> usize {
         2
@@ -97,7 +105,7 @@ fn unit_vector_terms_vanish_at_s_zero() {
             .unwrap();
     let law = PaperAsta::new(1, PaperAstaGains::DUFFING).unwrap();
     let mut c: SlidingModeController<f64, _, _, _, Dyn, Dyn> =
-        SlidingModeController::new(surf, Duffing, law).unwrap();
+        SlidingModeController::with_dims(surf, Duffing, law, ControllerOptions::default()).unwrap();
     let (u, s, dw) = eval(&mut c, 0.0, &[2.0, -1.0], &[0.25, 3.0]);
     assert_eq!(s, vec![0.0]);
     assert_eq!(dw, vec![0.0, 0.0]); // σ̇ = 0 (not −k2·1 as f64::signum would give), κ̂̇ = 0
@@ -292,9 +300,14 @@ fn construction_errors_carry_numbers() {
             found: 3
         }
     );
-    let e = SlidingModeController::<f64, _, _, _, Const<4>, Const<2>>::new(s, m, law())
-        .err()
-        .unwrap();
+    let e = SlidingModeController::<f64, _, _, _, Const<4>, Const<2>>::with_dims(
+        s,
+        m,
+        law(),
+        ControllerOptions::default(),
+    )
+    .err()
+    .unwrap();
     assert_eq!(
         e,
         ControlError::DimensionMismatch {
@@ -469,15 +482,22 @@ fn fixed_and_dyn_parity_and_f32() {
     let (s, m) = lorenz_like(b);
     let law = PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap();
     let mut cf: SlidingModeController<f64, _, _, _, Const<3>, Const<2>> =
-        SlidingModeController::new(s.clone(), m.clone(), law.clone()).unwrap();
+        SlidingModeController::with_dims(
+            s.clone(),
+            m.clone(),
+            law.clone(),
+            ControllerOptions::default(),
+        )
+        .unwrap();
     let mut cd: SlidingModeController<f64, _, _, _, Dyn, Dyn> =
         SlidingModeController::new(s.clone().to_dyn(), m.clone(), law).unwrap();
     let _ = s;
     let mut c32: SlidingModeController<f32, _, _, _, Const<3>, Const<2>> =
-        SlidingModeController::new(
+        SlidingModeController::with_dims(
             LorenzSurface::<f32>::paper_lorenz([2.0, 4.0, -5.0]).unwrap(),
             RegularModelF32(m),
             PaperAsta::<f32>::new(2, PaperAstaGains::LORENZ).unwrap(),
+            ControllerOptions::default(),
         )
         .unwrap();
     for (k, z) in [[2.0, 4.0, -5.0], [-1.0, 0.3, 0.7], [0.2, -3.0, 1.0]]

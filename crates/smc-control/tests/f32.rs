@@ -10,7 +10,7 @@
 //! drawn with ‖s‖ ≥ 0.05 so that the bound is finite; `c = 64` covers the γ_k constants of
 //! the ≤ 8-term sums and the ≤ 3 ulp of `powf`/`sqrt`.
 
-use nalgebra::{Const, U2, U3};
+use nalgebra::{U2, U3};
 use proptest::prelude::*;
 use smc_control::{PaperAsta, PaperAstaGains, SlidingModeController};
 use smc_core::{ControlOutput, Controller, NominalModel, Real, SlidingSurface};
@@ -40,12 +40,20 @@ impl<T: Real> NominalModel<T> for Lorenz {
     }
 }
 
+impl smc_core::ModelDims for Lorenz {
+    type N = U3;
+    type M = U2;
+    fn dims(&self) -> (U3, U2) {
+        (U3, U2)
+    }
+}
+
 type Ctl<T> = SlidingModeController<T, LorenzSurface<T>, Lorenz, PaperAsta<T>, U3, U2>;
 
 fn controller<T: Real>() -> Ctl<T> {
     let s = LorenzSurface::<T>::paper_lorenz([T::lit(2.0), T::lit(4.0), T::lit(-5.0)]).unwrap();
     let law = PaperAsta::<T>::new(2, PaperAstaGains::LORENZ).unwrap();
-    SlidingModeController::<T, _, _, _, Const<3>, Const<2>>::new(s, Lorenz, law).unwrap()
+    SlidingModeController::new(s, Lorenz, law).unwrap()
 }
 
 fn eval<T: Real>(c: &mut Ctl<T>, t: T, z: &[T; 3], w: &[T; 3]) -> ([T; 2], [T; 2], [T; 3]) {

@@ -15,7 +15,10 @@ use crate::{sat, sgn, Real};
 /// `{"tanh": {"phi": 0.1}}`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case", deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "kebab-case", deny_unknown_fields)
+)]
 pub enum Switching {
     /// `ψ(s_i) = sgn(s_i)` with `sgn(0) = 0` ([`crate::sgn`]).
     Sign,

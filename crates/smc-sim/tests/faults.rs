@@ -163,6 +163,14 @@ struct BadModel {
     t_bad: f64,
 }
 
+impl smc_core::ModelDims for BadModel {
+    type N = nalgebra::U2;
+    type M = nalgebra::U1;
+    fn dims(&self) -> (nalgebra::U2, nalgebra::U1) {
+        (nalgebra::U2, nalgebra::U1)
+    }
+}
+
 impl NominalModel<f64> for BadModel {
     fn state_dim(&self) -> usize {
         2
@@ -183,7 +191,7 @@ impl NominalModel<f64> for BadModel {
 
 #[test]
 fn nan_in_the_nominal_model_is_a_non_finite_control_of_the_paper_controller() {
-    let ctl = SlidingModeController::<_, _, _, _, U2, U1>::new(
+    let ctl = SlidingModeController::new(
         NonlinearSurface::paper_duffing(Z0).unwrap(),
         BadModel { t_bad: 0.5 },
         PaperAsta::new(1, PaperAstaGains::DUFFING).unwrap(),
@@ -433,7 +441,7 @@ fn actuator_saturation_bounds_u_and_the_run_completes() {
             saturation: sat,
             ..ControllerOptions::default()
         };
-        let ctl = SlidingModeController::<_, _, _, _, U2, U1>::with_options(
+        let ctl = SlidingModeController::with_options(
             NonlinearSurface::paper_duffing(Z0).unwrap(),
             HandDuffing,
             law,
@@ -473,6 +481,14 @@ struct Model2 {
     b2: [[f64; 2]; 2],
 }
 
+impl smc_core::ModelDims for Model2 {
+    type N = nalgebra::Dyn;
+    type M = nalgebra::Dyn;
+    fn dims(&self) -> (nalgebra::Dyn, nalgebra::Dyn) {
+        (nalgebra::Dyn(3), nalgebra::Dyn(2))
+    }
+}
+
 impl NominalModel<f64> for Model2 {
     fn state_dim(&self) -> usize {
         3
@@ -500,8 +516,7 @@ fn qb_controller(b2: [[f64; 2]; 2]) -> Result<f64, ControlError> {
     let surface =
         LinearSurface::<f64, Dyn, Dyn>::new(&DMatrix::from_row_slice(2, 1, &[1.0, 0.5])).unwrap();
     let law = PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap();
-    SlidingModeController::<_, _, _, _, Dyn, Dyn>::new(surface, Model2 { b2 }, law)
-        .map(|c| c.qb_condition())
+    SlidingModeController::new(surface, Model2 { b2 }, law).map(|c| c.qb_condition())
 }
 
 #[test]

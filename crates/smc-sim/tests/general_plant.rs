@@ -4,7 +4,7 @@
 //! reported back in x.
 
 use nalgebra::{DMatrix, U2, U4};
-use smc_control::{PaperAsta, PaperAstaGains, SlidingModeController};
+use smc_control::{ControllerOptions, PaperAsta, PaperAstaGains, SlidingModeController};
 use smc_core::PlantInput;
 use smc_integrate::Rk4;
 use smc_plant::{FnDisturbance, FnNonlinearity, GeneralModel, GeneralPlant};
@@ -78,10 +78,12 @@ fn non_regular_pair_closes_the_loop_in_z_and_converges_in_x() {
     let report = d.analyze(&rf.a11(), &rf.a12(), 1e-9).unwrap();
     assert!(report.satisfied(), "{report}");
     let surface: NonlinearSurface<f64, U4, U2> = d.surface(InitialState::Z(&z0)).unwrap();
-    let ctl: SlidingModeController<_, _, _, _, U4, U2> = SlidingModeController::new(
+    // GeneralModel has runtime sizes; the controller keeps the fixed U4, U2 of the surface.
+    let ctl: SlidingModeController<_, _, _, _, U4, U2> = SlidingModeController::with_dims(
         surface,
         model(),
         PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap(),
+        ControllerOptions::default(),
     )
     .unwrap();
 

@@ -32,6 +32,14 @@ impl RegularModel {
     }
 }
 
+impl smc_core::ModelDims for RegularModel {
+    type N = nalgebra::Dyn;
+    type M = nalgebra::Dyn;
+    fn dims(&self) -> (nalgebra::Dyn, nalgebra::Dyn) {
+        (nalgebra::Dyn(self.a.nrows()), nalgebra::Dyn(self.b.ncols()))
+    }
+}
+
 impl NominalModel<f64> for RegularModel {
     fn state_dim(&self) -> usize {
         self.a.nrows()

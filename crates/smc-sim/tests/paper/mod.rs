@@ -33,6 +33,14 @@ impl Plant<f64> for HandDuffing {
     }
 }
 
+impl smc_core::ModelDims for HandDuffing {
+    type N = nalgebra::U2;
+    type M = nalgebra::U1;
+    fn dims(&self) -> (nalgebra::U2, nalgebra::U1) {
+        (nalgebra::U2, nalgebra::U1)
+    }
+}
+
 impl NominalModel<f64> for HandDuffing {
     fn state_dim(&self) -> usize {
         2
@@ -83,6 +91,14 @@ impl Plant<f64> for HandLorenz {
         Self::drift(t, z, dz);
         dz[1] += u[0] + d1;
         dz[2] += u[1] + d2;
+    }
+}
+
+impl smc_core::ModelDims for HandLorenz {
+    type N = nalgebra::U3;
+    type M = nalgebra::U2;
+    fn dims(&self) -> (nalgebra::U3, nalgebra::U2) {
+        (nalgebra::U3, nalgebra::U2)
     }
 }
 
