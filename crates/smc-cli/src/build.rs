@@ -564,7 +564,7 @@ fn compare_err(sc: &Scenario, e: CompareError) -> ScenarioError {
 fn switching(s: SwitchingSpec) -> smc_compare::Switching {
     match s {
         SwitchingSpec::Sign => smc_compare::Switching::Sign,
-        SwitchingSpec::Sat { phi } => smc_compare::Switching::BoundaryLayer(phi),
+        SwitchingSpec::Sat { phi } => smc_compare::Switching::Saturation { phi },
     }
 }
 

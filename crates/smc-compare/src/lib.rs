@@ -35,33 +35,45 @@ pub use tsmc::{TsmcLmi, TsmcLmiParams};
 use nalgebra::DMatrix;
 use smc_core::NominalModel;
 
-/// The switching function of a reaching law.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Switching {
-    /// Componentwise `sgn(s_i)` with `sgn(0) = 0`.
-    Sign,
-    /// Componentwise boundary layer `sat(s_i / φ)`, `φ > 0`.
-    BoundaryLayer(f64),
+/// The switching function of a reaching law; one definition for the workspace, in `smc-core`
+/// (what used to be `Switching::BoundaryLayer(phi)` is `Switching::Saturation { phi }`).
+pub use smc_core::Switching;
+
+/// [`Switching::validate`] as a [`CompareError::InvalidParameter`].
+pub(crate) fn validate_switching(s: &Switching) -> Result<(), CompareError> {
+    s.validate().map_err(|e| CompareError::InvalidParameter {
+        name: "boundary-layer width φ",
+        param: e.param,
+        value: e.value,
+        requirement: e.requirement,
+    })
 }
 
-impl Switching {
-    #[inline]
-    pub(crate) fn eval(self, s: f64) -> f64 {
-        match self {
-            Switching::Sign => smc_core::sgn(s),
-            Switching::BoundaryLayer(phi) => smc_core::sat(s, phi),
-        }
-    }
+/// The matrix a [`CompareError::BadMatrix`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum MatrixKey {
+    /// `B*` of the nominal model.
+    BStar,
+    /// `BᵀB` (inverted for `B⁺` and the scalar observer gain).
+    Btb,
+    /// `Q B*` of the NDO surface.
+    QB,
+    /// `G B*` of the TSMC surface.
+    GB,
+    /// `−L B*`, the observer error dynamics.
+    LB,
+}
 
-    pub(crate) fn validate(self) -> Result<(), CompareError> {
+impl MatrixKey {
+    /// A stable ASCII key: `"b_star"`, `"btb"`, `"q_b"`, `"g_b"`, `"l_b"`.
+    pub fn as_str(self) -> &'static str {
         match self {
-            Switching::Sign => Ok(()),
-            Switching::BoundaryLayer(phi) if phi.is_finite() && phi > 0.0 => Ok(()),
-            Switching::BoundaryLayer(phi) => Err(CompareError::InvalidParameter {
-                name: "boundary-layer width φ",
-                value: phi,
-                requirement: "finite and > 0",
-            }),
+            MatrixKey::BStar => "b_star",
+            MatrixKey::Btb => "btb",
+            MatrixKey::QB => "q_b",
+            MatrixKey::GB => "g_b",
+            MatrixKey::LB => "l_b",
         }
     }
 }
@@ -86,16 +98,25 @@ pub enum CompareError {
         cols: usize,
     },
     /// A NaN or infinite entry.
-    #[error("non-finite value in {what}")]
+    #[error("non-finite value {value} in {what} at (row {row}, column {col})")]
     NonFinite {
         /// Which argument.
         what: &'static str,
+        /// 0-based row of the entry (the index for vectors).
+        row: usize,
+        /// 0-based column of the entry (0 for vectors).
+        col: usize,
+        /// The entry.
+        value: f64,
     },
     /// A scalar parameter out of range.
     #[error("invalid parameter {name} = {value}: {requirement}")]
     InvalidParameter {
-        /// Parameter name.
+        /// Human-readable parameter name for the message (`"power γ_t"`).
         name: &'static str,
+        /// The parameter's field name in the parameter struct (`"power"`, `"phi"`,
+        /// `"observer_rate"`, `"sample_period"`, …), for mapping the error to an input key.
+        param: &'static str,
         /// Its value.
         value: f64,
         /// What it must satisfy.
@@ -104,8 +125,10 @@ pub enum CompareError {
     /// A matrix that must be invertible (or have a stable spectrum) is not.
     #[error("{what}: {detail} (value {value:.3e})")]
     BadMatrix {
-        /// Which matrix.
+        /// Which matrix, for the message.
         what: &'static str,
+        /// Which matrix, structured.
+        which: MatrixKey,
         /// What is wrong.
         detail: &'static str,
         /// The offending number (smallest singular value, eigenvalue real part, …).
@@ -114,6 +137,17 @@ pub enum CompareError {
     /// The LMI design failed.
     #[error("LMI design failed: {0}")]
     Lmi(#[from] smc_lmi::LmiError),
+}
+
+impl CompareError {
+    /// The field name of the offending scalar parameter (`"power"`, `"phi"`, …); `None` for
+    /// errors about matrices, shapes or the LMI.
+    pub fn param(&self) -> Option<&'static str> {
+        match self {
+            CompareError::InvalidParameter { param, .. } => Some(param),
+            _ => None,
+        }
+    }
 }
 
 pub(crate) fn check_shape(
@@ -131,15 +165,31 @@ pub(crate) fn check_shape(
             cols: m.ncols(),
         });
     }
-    if m.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(CompareError::NonFinite { what })
+    check_finite(what, m.as_slice(), rows)
+}
+
+/// Checks a column-major slice with `rows` rows is finite.
+pub(crate) fn check_finite(
+    what: &'static str,
+    data: &[f64],
+    rows: usize,
+) -> Result<(), CompareError> {
+    match data.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(CompareError::NonFinite {
+            what,
+            row: k % rows.max(1),
+            col: k / rows.max(1),
+            value: data[k],
+        }),
     }
 }
 
+/// Checks a scalar parameter: finite and `ok`; `name` is for the message, `param` the field
+/// name.
 pub(crate) fn check_scalar(
     name: &'static str,
+    param: &'static str,
     value: f64,
     ok: bool,
     requirement: &'static str,
@@ -149,6 +199,7 @@ pub(crate) fn check_scalar(
     } else {
         Err(CompareError::InvalidParameter {
             name,
+            param,
             value,
             requirement,
         })
@@ -176,6 +227,7 @@ pub(crate) fn input_matrix<M: NominalModel<f64>>(model: &M) -> Result<DMatrix<f6
     if smin <= 1e-12 * b.norm().max(1.0) {
         return Err(CompareError::BadMatrix {
             what: "B*",
+            which: MatrixKey::BStar,
             detail: "not of full column rank",
             value: smin,
         });
@@ -184,19 +236,25 @@ pub(crate) fn input_matrix<M: NominalModel<f64>>(model: &M) -> Result<DMatrix<f6
 }
 
 /// Inverse of a square matrix, or [`CompareError::BadMatrix`].
-pub(crate) fn inverse(what: &'static str, m: &DMatrix<f64>) -> Result<DMatrix<f64>, CompareError> {
+pub(crate) fn inverse(
+    what: &'static str,
+    which: MatrixKey,
+    m: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, CompareError> {
     let smin = m.singular_values().min();
     let smax = m.singular_values().max();
     let invertible = smin > 1e-12 * smax.max(1e-300);
     if !invertible {
         return Err(CompareError::BadMatrix {
             what,
+            which,
             detail: "singular (must be invertible)",
             value: smin,
         });
     }
     m.clone().try_inverse().ok_or(CompareError::BadMatrix {
         what,
+        which,
         detail: "singular (must be invertible)",
         value: smin,
     })

@@ -1,8 +1,8 @@
 //! SMC-NDO — RECONSTRUCTION of Chen, Mei, Jiang (2013), the paper's ref. \[28\].
 
 use crate::{
-    check_scalar, check_shape, input_matrix, inverse, matvec, paper_duffing_pair,
-    paper_lorenz_pair, rate_target, CompareError, Switching,
+    check_finite, check_scalar, check_shape, input_matrix, inverse, matvec, paper_duffing_pair,
+    paper_lorenz_pair, rate_target, validate_switching, CompareError, MatrixKey, Switching,
 };
 use nalgebra::DMatrix;
 use smc_core::{ControlOutput, Controller, NominalModel, StateLabel};
@@ -29,8 +29,8 @@ pub struct SmcNdoParams {
 impl SmcNdoParams {
     /// `L = ℓ (BᵀB)⁻¹ Bᵀ`, giving `L B = ℓ I`: every error component decays like `e^(−ℓ t)`.
     pub fn scalar_observer_gain(ell: f64, b: &DMatrix<f64>) -> Result<DMatrix<f64>, CompareError> {
-        check_scalar("observer rate ℓ", ell, ell > 0.0, "> 0")?;
-        let btb_inv = inverse("BᵀB", &(b.transpose() * b))?;
+        check_scalar("observer rate ℓ", "observer_rate", ell, ell > 0.0, "> 0")?;
+        let btb_inv = inverse("BᵀB", MatrixKey::Btb, &(b.transpose() * b))?;
         Ok(btb_inv * b.transpose() * ell)
     }
 }
@@ -84,10 +84,16 @@ impl<M: NominalModel<f64>> SmcNdo<M> {
         let m = b.ncols();
         check_shape("surface Q", &params.surface, m, n)?;
         check_shape("observer gain L", &params.observer_gain, m, n)?;
-        check_scalar("k", params.k, params.k >= 0.0, "≥ 0")?;
-        check_scalar("epsilon", params.epsilon, params.epsilon >= 0.0, "≥ 0")?;
-        params.switching.validate()?;
-        let qb_inv = inverse("Q B*", &(&params.surface * &b))?;
+        check_scalar("k", "k", params.k, params.k >= 0.0, "≥ 0")?;
+        check_scalar(
+            "epsilon",
+            "epsilon",
+            params.epsilon,
+            params.epsilon >= 0.0,
+            "≥ 0",
+        )?;
+        validate_switching(&params.switching)?;
+        let qb_inv = inverse("Q B*", MatrixKey::QB, &(&params.surface * &b))?;
         let lb = &params.observer_gain * &b;
         // Bounded Schur iteration: nalgebra's `complex_eigenvalues` has no limit and can loop
         // forever on a matrix that is the identity plus rounding. Non-convergence gives a NaN
@@ -100,6 +106,7 @@ impl<M: NominalModel<f64>> SmcNdo<M> {
         if !hurwitz {
             return Err(CompareError::BadMatrix {
                 what: "−L B* (observer error dynamics)",
+                which: MatrixKey::LB,
                 detail: "not Hurwitz: the largest real part of its eigenvalues must be < 0",
                 value: abscissa,
             });
@@ -107,9 +114,7 @@ impl<M: NominalModel<f64>> SmcNdo<M> {
         let d_hat0 = if params.d_hat0.is_empty() {
             vec![0.0; m]
         } else if params.d_hat0.len() == m {
-            if params.d_hat0.iter().any(|v| !v.is_finite()) {
-                return Err(CompareError::NonFinite { what: "d_hat0" });
-            }
+            check_finite("d_hat0", &params.d_hat0, m)?;
             params.d_hat0.clone()
         } else {
             return Err(CompareError::DimensionMismatch {
@@ -123,7 +128,7 @@ impl<M: NominalModel<f64>> SmcNdo<M> {
         let gamma = match params.sample_period {
             None => None,
             Some(ts) => {
-                check_scalar("sample_period", ts, ts > 0.0, "> 0")?;
+                check_scalar("sample_period", "sample_period", ts, ts > 0.0, "> 0")?;
                 // Γ = top-right block of exp([−LB, I; 0, 0] Ts).
                 let mut aug = DMatrix::zeros(2 * m, 2 * m);
                 aug.view_mut((0, 0), (m, m)).copy_from(&(-&lb * ts));

@@ -2,7 +2,7 @@
 
 use crate::{
     check_scalar, check_shape, input_matrix, inverse, matvec, paper_duffing_pair,
-    paper_lorenz_pair, rate_target, CompareError, Switching,
+    paper_lorenz_pair, rate_target, validate_switching, CompareError, MatrixKey, Switching,
 };
 use nalgebra::DMatrix;
 use smc_core::{sig, ControlOutput, Controller, NominalModel, StateLabel};
@@ -118,8 +118,20 @@ impl<M: NominalModel<f64>> TsmcLmi<M> {
         }
         check_shape("F", &design.f, m, n)?;
         check_shape("P", &design.p, n, n)?;
-        check_scalar("cnf_beta", params.cnf_beta, params.cnf_beta >= 0.0, "≥ 0")?;
-        check_scalar("cnf_gamma", params.cnf_gamma, params.cnf_gamma > 0.0, "> 0")?;
+        check_scalar(
+            "cnf_beta",
+            "cnf_beta",
+            params.cnf_beta,
+            params.cnf_beta >= 0.0,
+            "≥ 0",
+        )?;
+        check_scalar(
+            "cnf_gamma",
+            "cnf_gamma",
+            params.cnf_gamma,
+            params.cnf_gamma > 0.0,
+            "> 0",
+        )?;
         if params.output.ncols() != n {
             return Err(CompareError::DimensionMismatch {
                 what: "output matrix C",
@@ -130,18 +142,19 @@ impl<M: NominalModel<f64>> TsmcLmi<M> {
             });
         }
         check_shape("output matrix C", &params.output, params.output.nrows(), n)?;
-        check_scalar("k1", params.k1, params.k1 >= 0.0, "≥ 0")?;
-        check_scalar("k2", params.k2, params.k2 >= 0.0, "≥ 0")?;
+        check_scalar("k1", "k1", params.k1, params.k1 >= 0.0, "≥ 0")?;
+        check_scalar("k2", "k2", params.k2, params.k2 >= 0.0, "≥ 0")?;
         check_scalar(
             "power γ_t",
+            "power",
             params.power,
             params.power > 0.0 && params.power < 1.0,
             "0 < γ_t < 1",
         )?;
-        check_scalar("d_bar", params.d_bar, params.d_bar >= 0.0, "≥ 0")?;
-        check_scalar("eta", params.eta, params.eta > 0.0, "> 0")?;
-        params.switching.validate()?;
-        let btb_inv = inverse("BᵀB", &(b.transpose() * &b))?;
+        check_scalar("d_bar", "d_bar", params.d_bar, params.d_bar >= 0.0, "≥ 0")?;
+        check_scalar("eta", "eta", params.eta, params.eta > 0.0, "> 0")?;
+        validate_switching(&params.switching)?;
+        let btb_inv = inverse("BᵀB", MatrixKey::Btb, &(b.transpose() * &b))?;
         let b_pinv = &btb_inv * b.transpose();
         let g = match &params.g {
             Some(g) => {
@@ -151,7 +164,7 @@ impl<M: NominalModel<f64>> TsmcLmi<M> {
             None => b_pinv.clone(),
         };
         let gb = &g * &b;
-        let gb_inv = inverse("G B", &gb)?;
+        let gb_inv = inverse("G B", MatrixKey::GB, &gb)?;
         let gb_norm = gb.singular_values().max();
         let btp = b.transpose() * &design.p;
         let p_out = params.output.nrows();

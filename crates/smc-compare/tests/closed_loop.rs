@@ -411,7 +411,7 @@ fn ndo_sampled_update_is_exact_for_the_linear_part() {
         surface: DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
         k: 1.0,
         epsilon: 0.5,
-        switching: Switching::BoundaryLayer(0.1),
+        switching: Switching::Saturation { phi: 0.1 },
         observer_gain: SmcNdoParams::scalar_observer_gain(ell, &b).unwrap(),
         d_hat0: vec![0.3],
         sample_period: Some(ts),
@@ -493,10 +493,23 @@ fn invalid_parameters_are_errors() {
     assert!(SmcNdo::new(model.clone(), bad).is_err());
     let mut bad = good.clone();
     bad.surface = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]); // QB = 0
-    assert!(SmcNdo::new(model.clone(), bad).is_err());
+    match SmcNdo::new(model.clone(), bad).err().unwrap() {
+        smc_compare::CompareError::BadMatrix { which, .. } => {
+            assert_eq!(which, smc_compare::MatrixKey::QB);
+            assert_eq!(which.as_str(), "q_b");
+        }
+        e => panic!("{e}"),
+    }
     let mut bad = good.clone();
-    bad.switching = Switching::BoundaryLayer(0.0);
-    assert!(SmcNdo::new(model.clone(), bad).is_err());
+    bad.switching = Switching::Saturation { phi: 0.0 };
+    let e = SmcNdo::new(model.clone(), bad).err().unwrap();
+    assert_eq!(e.param(), Some("phi"));
+    let mut bad = good.clone();
+    bad.d_hat0 = vec![f64::NAN];
+    assert!(matches!(
+        SmcNdo::new(model.clone(), bad).err().unwrap(),
+        smc_compare::CompareError::NonFinite { row: 0, col: 0, value, .. } if value.is_nan()
+    ));
     let mut bad = good;
     bad.d_hat0 = vec![0.0, 1.0];
     assert!(SmcNdo::new(model, bad).is_err());
