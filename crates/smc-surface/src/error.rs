@@ -134,3 +134,28 @@ pub enum SurfaceError {
         reason: &'static str,
     },
 }
+
+impl SurfaceError {
+    /// The name of the parameter the error is about, so that a caller can map it to its own
+    /// input key without reading the message: the `param` field where the variant has one
+    /// (`"upsilon"`, `"lambda"`, `"gamma"`, `"epsilon"`, …), `"alpha"` for
+    /// [`SurfaceError::AlphaOutOfRange`], `"initial_state"` for
+    /// [`SurfaceError::InitialStateLength`], `"a12"` for [`SurfaceError::RankDeficient`];
+    /// `None` for errors that are not about one parameter.
+    pub fn param(&self) -> Option<&'static str> {
+        match self {
+            SurfaceError::Shape { param, .. }
+            | SurfaceError::Length { param, .. }
+            | SurfaceError::NonFinite { param, .. }
+            | SurfaceError::NotPositive { param, .. }
+            | SurfaceError::Negative { param, .. } => Some(param),
+            SurfaceError::AlphaOutOfRange { .. } => Some("alpha"),
+            SurfaceError::InitialStateLength { .. } => Some("initial_state"),
+            SurfaceError::RankDeficient { .. } => Some("a12"),
+            SurfaceError::NoUnactuatedState { .. }
+            | SurfaceError::TypeDimension { .. }
+            | SurfaceError::BoundUndefined { .. }
+            | SurfaceError::Numerical { .. } => None,
+        }
+    }
+}

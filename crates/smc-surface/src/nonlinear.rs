@@ -17,7 +17,10 @@ use crate::SurfaceError;
 /// (Duffing), 1000 for α = 0.5. The surface *value* is never regularised.
 pub const DEFAULT_EPSILON: f64 = 1e-6;
 
-/// Which derivative of the nonlinear term `ψ(z1) = ‖z1‖^(α−1) z1` the rate and the Jacobian use.
+/// Which derivative of the nonlinear term `ψ(z1) = ‖z1‖^(α−1) z1` the rate and the Jacobian use
+/// (serde: kebab-case, `"exact"`, `"paper"`).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum JacobianForm {
     /// The exact derivative `∂ψ/∂z1 = ‖z1‖^(α−1) (I + (α−1) ẑ ẑᵀ)`, `ẑ = z1/‖z1‖`.

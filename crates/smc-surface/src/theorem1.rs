@@ -26,7 +26,29 @@ use smc_core::Real;
 use crate::util::{check_matrix, check_scalar, check_slice};
 use crate::{InitialState, NonlinearSurface, SurfaceError};
 
+/// Serializes a matrix as a list of rows (serde, without needing nalgebra's own serde support).
+#[cfg(feature = "serde")]
+fn ser_matrix<T: Real + serde::Serialize, S: serde::Serializer>(
+    m: &DMatrix<T>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    struct Row<'a, T: Real>(&'a DMatrix<T>, usize);
+    impl<T: Real + serde::Serialize> serde::Serialize for Row<'_, T> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            s.collect_seq(self.0.row(self.1).iter())
+        }
+    }
+    s.collect_seq((0..m.nrows()).map(|i| Row(m, i)))
+}
+
+/// Serializes a vector as a list (serde without its `alloc` feature).
+#[cfg(feature = "serde")]
+fn ser_slice<T: serde::Serialize, S: serde::Serializer>(v: &[T], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(v.iter())
+}
+
 /// Asymmetry of one of the matrices Theorem 1 wants symmetric.
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[derive(Clone, Debug, PartialEq)]
 pub struct SymmetryCheck<T> {
     /// `"E = A11 - A12*Upsilon"`, `"A12*Lambda"` or `"A12*Gamma"`.
@@ -38,6 +60,7 @@ pub struct SymmetryCheck<T> {
 }
 
 /// One numbered condition of Theorem 1 with its value and verdict.
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[derive(Clone, Debug, PartialEq)]
 pub struct Condition {
     /// The paper's equation number, e.g. `"(12)"`.
@@ -51,6 +74,7 @@ pub struct Condition {
 }
 
 /// The outcome of [`analyze`]: the matrices, their eigenvalue margins and each condition.
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[derive(Clone, Debug)]
 pub struct Theorem1Report<T: Real> {
     /// n − m (size of z1).
@@ -62,10 +86,13 @@ pub struct Theorem1Report<T: Real> {
     /// The symmetry tolerance used.
     pub tol: T,
     /// `E = A11 − A12Υ` ((n−m)×(n−m)).
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_matrix"))]
     pub e: DMatrix<T>,
     /// `A12Λ`.
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_matrix"))]
     pub a12_lambda: DMatrix<T>,
     /// `A12Γ`.
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_matrix"))]
     pub a12_gamma: DMatrix<T>,
     /// Symmetry of E, A12Λ, A12Γ (in this order).
     pub symmetry: [SymmetryCheck<T>; 3],
@@ -317,6 +344,8 @@ pub fn analyze<T: Real>(
 }
 
 /// Targets for [`design`]: the margins χ (eq. 12), η, θ (eq. 13) and the exponent α (eq. 9).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DesignTargets<T> {
     /// χ > 0: `λmax(E + Eᵀ) = −χ`.
@@ -330,19 +359,25 @@ pub struct DesignTargets<T> {
 }
 
 /// Gains produced by [`design`].
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[derive(Clone, Debug)]
 pub struct Theorem1Design<T: Real> {
     /// Υ = A12⁺(A11 + (χ/2) I), m×(n−m).
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_matrix"))]
     pub upsilon: DMatrix<T>,
     /// Λ = η A12⁺.
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_matrix"))]
     pub lambda: DMatrix<T>,
     /// Γ = θ A12⁺.
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_matrix"))]
     pub gamma: DMatrix<T>,
     /// α.
     pub alpha: T,
     /// The Moore–Penrose pseudo-inverse A12⁺ = A12ᵀ(A12A12ᵀ)⁻¹ (m×(n−m)).
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_matrix"))]
     pub a12_pinv: DMatrix<T>,
     /// The singular values of A12 (descending).
+    #[cfg_attr(feature = "serde", serde(serialize_with = "ser_slice"))]
     pub a12_singular_values: Vec<T>,
 }
 

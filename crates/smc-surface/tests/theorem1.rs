@@ -608,3 +608,24 @@ proptest! {
             "hit {hit} vs t_f − t_f(eps) = {}", tf - t_rest);
     }
 }
+
+#[test]
+fn errors_name_their_parameter() {
+    let a11 = nalgebra::DMatrix::from_row_slice(1, 1, &[-8.0]);
+    let a12 = nalgebra::DMatrix::from_row_slice(1, 2, &[8.0, 0.0]);
+    let t = smc_surface::theorem1::DesignTargets {
+        chi: 2.0,
+        eta: -1.0,
+        theta: 0.05,
+        alpha: 0.75,
+    };
+    let e = smc_surface::theorem1::design(&a11, &a12, t).unwrap_err();
+    assert_eq!(e.param(), Some("eta"), "{e}");
+    let t = smc_surface::theorem1::DesignTargets {
+        eta: 1.0,
+        alpha: 1.5,
+        ..t
+    };
+    let e = smc_surface::theorem1::design(&a11, &a12, t).unwrap_err();
+    assert_eq!(e.param(), Some("alpha"), "{e}");
+}
