@@ -443,8 +443,8 @@ where
     /// real (not inlined) call: only then does the compiler know that they do not alias the
     /// controller's own buffers (fields of the `ControlOutput` struct carry no such guarantee,
     /// and the guarantee of arguments is lost when the call is inlined early), so `s` and the
-    /// matrices are not stored and reloaded around every partial sum (measured: 2.5 % fewer
-    /// instructions, the call included).
+    /// matrices are not stored and reloaded around every partial sum (fewer instructions even
+    /// with the call counted; `benches/icount.rs` has the numbers).
     #[inline(never)]
     fn compute_into(&mut self, t: T, z: &[T], w: &[T], u: &mut [T], s: &mut [T], dw: &mut [T]) {
         // m (and the slice lengths below) are compile-time constants when `M` is `Const`, so

@@ -112,7 +112,8 @@ fn fast_norm<T: Real>(v: &[T]) -> T {
 /// `s = 0` (as [`smc_core::unit_pow`] defines them). Returns `(‖s‖, ‖s‖^(1/2))`.
 ///
 /// Hot path: one norm, one `sqrt` and divisions (`‖s‖^(-1/2) s_i = s_i · (1/‖s‖^(1/2))`,
-/// `s_i/‖s‖`) — no `powf` (profiled: the two `powf` of `unit_pow` were a third of a Lorenz step).
+/// `s_i/‖s‖`) — no `powf` (in profiles the two `powf` of `unit_pow` were a large share of a
+/// Lorenz step).
 ///
 /// Small m (1–4, which covers the paper's examples) is dispatched to copies of the kernel with
 /// a compile-time length, so the loops unroll and the bounds checks fold even when the law is

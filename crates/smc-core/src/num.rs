@@ -122,8 +122,8 @@ pub enum PowerPlan {
 /// `u (2 − 2^(1−b))` (`u = ε/2`: each `sqrt` rounds once and halves the error it is given), and
 /// each of the `j − 1` products one more `u`; so `x^(3/4)` is within `2.5u + u = 1.75 ε` of the
 /// exact value and every dyadic plan within `6.25u ≈ 3.1 ε` (`powf` of glibc: below 1 ulp).
-/// Measured on x86-64 (`benches/icount.rs`): 3 instructions for `x^(3/4)` against ~125 for
-/// glibc's `pow`. (Without `std`, nalgebra takes `sqrt` from the `libm` crate, which uses the
+/// On x86-64 the square roots are much cheaper than glibc's `pow` (`benches/icount.rs` keeps
+/// the current numbers). (Without `std`, nalgebra takes `sqrt` from the `libm` crate, which uses the
 /// hardware instruction on x86 and aarch64 and a software routine elsewhere, e.g. on
 /// `thumbv7em-none-eabihf`; not measured there.) [`FractionalPower::libm`] forces `powf` (for
 /// comparisons with other tools).
@@ -138,9 +138,8 @@ pub struct FractionalPower<T> {
 }
 
 /// The evaluation [`FractionalPower::eval`] dispatches on: one tag per common exponent, so the
-/// hot path is a single compare and the straight-line roots (profiled: testing the mask bits
-/// of [`PowerPlan::Dyadic`] on every call cost ~20 instructions of a ~290-instruction
-/// controller step).
+/// hot path is a single compare and the straight-line roots (testing the mask bits of
+/// [`PowerPlan::Dyadic`] on every call was a visible part of a controller step in profiles).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kernel {
     ThreeQuarters,
@@ -205,7 +204,7 @@ impl<T: Real> FractionalPower<T> {
     ///
     /// The two most common exponents of sliding-mode surfaces and laws (3/4, 1/2) are tested
     /// first and evaluated inline; every other plan is one out-of-line call (a jump table here
-    /// measured 14 instructions more per controller step than two compares).
+    /// cost more per controller step than two compares).
     #[inline(always)]
     pub fn eval(&self, x: T) -> T {
         if self.kernel == Kernel::ThreeQuarters {
