@@ -10,7 +10,9 @@ use smc_scenario::design::{design_report, DesignReport, Item};
 use smc_scenario::{Scenario, ScenarioError};
 
 use crate::output::StagedDir;
-use crate::run::{self, MetricsJson, Progress};
+use smc_scenario::run::RunSummary;
+
+use crate::run::{self, Progress};
 
 /// Loads a scenario and applies the `--t-final` override.
 pub fn load(path: &Path, t_final: Option<f64>) -> Result<Scenario, ScenarioError> {
@@ -39,7 +41,7 @@ pub fn run(
     let opts = smc_scenario::run::sim_options(&sc);
     let outcome = run::simulate(&sc, built.plant, built.controller, &opts, &mut progress)?;
     let data = run::run_data(law, &outcome.record);
-    let metrics = MetricsJson::new(&sc, law, &outcome.metrics, &outcome.stop, outcome.t_reached);
+    let metrics = RunSummary::new(&sc, law, &outcome);
     if !outcome.stop.is_completed() {
         // The staging directory is dropped (deleted): nothing that looks finished is left.
         anyhow::bail!(
@@ -55,10 +57,10 @@ pub fn run(
             "{}: {law}, t = {} s, ‖z(T)‖ = {:.3e}, reaching time {}, {} RHS evaluations, {:.2} s wall → {}",
             sc.name,
             metrics.t_final,
-            metrics.final_norm_z,
-            metrics.reaching_time.map_or("—".to_string(), |t| format!("{t:.3} s")),
-            metrics.rhs_evaluations,
-            metrics.wall_seconds,
+            metrics.metrics.final_norm_z,
+            metrics.metrics.reaching_time.map_or("—".to_string(), |t| format!("{t:.3} s")),
+            metrics.metrics.rhs_evals,
+            metrics.metrics.wall_seconds,
             dir.display()
         );
     }

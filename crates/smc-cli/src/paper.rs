@@ -31,7 +31,10 @@ use smc_core::{ControlOutput, Controller, Plant, StateLabel};
 
 use crate::output::{self, RunData, StagedDir};
 use crate::plot::{self, Figure, Panel, Series};
-use crate::run::{self, MetricsJson, Progress, SettleJson};
+use smc_scenario::run::RunSummary;
+use smc_sim::metrics::SettleTime;
+
+use crate::run::{self, Progress};
 use smc_scenario::build::{self, ReferenceSurfacePlant};
 use smc_scenario::override_t_final;
 use smc_scenario::spec::{self as scenario, ControllerSpec, IntegratorSpec, Scenario, SurfaceSpec};
@@ -87,7 +90,7 @@ struct Example {
 /// A finished run.
 struct Done {
     data: RunData,
-    metrics: MetricsJson,
+    metrics: RunSummary,
 }
 
 /// A controller that applies u = 0 and has no sliding variable (the uncontrolled system).
@@ -148,7 +151,7 @@ fn simulate(sc: &Scenario, reference: Option<&Scenario>, label: &str) -> anyhow:
     let fine = match (sc.simulation.mode, &sc.integrator) {
         (scenario::Mode::Sampled { ts }, _) => ts,
         (_, IntegratorSpec::Euler { h } | IntegratorSpec::Rk4 { h }) => *h,
-        (_, IntegratorSpec::Dopri5 { .. }) => sc.simulation.dt_out,
+        (_, IntegratorSpec::Dopri5(_)) => sc.simulation.dt_out,
     };
     sc.simulation.dt_out = sc.simulation.dt_out.min(fine);
     let sc = &sc;
@@ -161,13 +164,7 @@ fn simulate(sc: &Scenario, reference: Option<&Scenario>, label: &str) -> anyhow:
     let mut quiet = Progress::new(label, sc.simulation.t_final, true);
     let outcome = run::simulate(sc, plant, built.controller, &opts, &mut quiet)?;
     let data = run::run_data(label, &outcome.record);
-    let metrics = MetricsJson::new(
-        sc,
-        sc.controller.law(),
-        &outcome.metrics,
-        &outcome.stop,
-        outcome.t_reached,
-    );
+    let metrics = RunSummary::new(sc, sc.controller.law(), &outcome);
     if !outcome.stop.is_completed() {
         anyhow::bail!(
             "{} ({}): run stopped: {}",
@@ -196,13 +193,7 @@ fn simulate_uncontrolled(sc: &Scenario, horizon: f64) -> anyhow::Result<Done> {
     let mut quiet = Progress::new("uncontrolled", horizon, true);
     let outcome = run::simulate(&sc, plant, ctrl, &opts, &mut quiet)?;
     let data = run::run_data("uncontrolled", &outcome.record);
-    let metrics = MetricsJson::new(
-        &sc,
-        "uncontrolled",
-        &outcome.metrics,
-        &outcome.stop,
-        outcome.t_reached,
-    );
+    let metrics = RunSummary::new(&sc, "uncontrolled", &outcome);
     if !outcome.stop.is_completed() {
         anyhow::bail!("{}: run stopped: {}", sc.name, metrics.status);
     }
@@ -476,9 +467,9 @@ fn fmt_opt(x: Option<f64>) -> String {
 
 /// A settle time for the report table: "—" if never, a dagger when only the last grid sample
 /// is below ε (no evidence that the norm stays there).
-fn fmt_settle(st: Option<&SettleJson>, fallback: Option<f64>) -> String {
+fn fmt_settle(st: Option<&SettleTime>, fallback: Option<f64>) -> String {
     match st {
-        Some(SettleJson {
+        Some(SettleTime {
             time: Some(t),
             samples,
             ..
@@ -536,17 +527,11 @@ fn gains_text(sc: &Scenario) -> anyhow::Result<String> {
         SurfaceSpec::Integral => {}
     }
     match &sc.controller {
-        ControllerSpec::PaperAsta {
-            k1,
-            k2,
-            k3,
-            delta,
-            kappa0,
-            ..
-        } => {
+        ControllerSpec::PaperAsta { gains: p, .. } => {
             let _ = write!(
                 g,
-                "k1 = {k1}, k2 = {k2}, k3 = {k3}, δ = {delta}, κ̂(0) = {kappa0}"
+                "k1 = {}, k2 = {}, k3 = {}, δ = {}, κ̂(0) = {}",
+                p.k1, p.k2, p.k3, p.delta, p.kappa_hat0
             );
         }
         ControllerSpec::TsmcLmi {
@@ -606,10 +591,10 @@ struct SummaryRow<'a> {
     example: &'a str,
     method: &'a str,
     scenario_file: &'a str,
-    metrics: &'a MetricsJson,
+    metrics: &'a RunSummary,
 }
 
-fn metrics_table(rows: &[(&str, &MetricsJson)]) -> String {
+fn metrics_table(rows: &[(&str, &RunSummary)]) -> String {
     let mut t = String::new();
     t.push_str("| method | reaching time (s) | convergence ‖z‖ < 1e-2 (s) | convergence ‖z‖ < 1e-3 (s) | max \\|u\\| | total variation of u | control energy ∫‖u‖²dt | IAE ∫‖z‖dt | ‖z(T)‖ |\n");
     t.push_str("|---|---|---|---|---|---|---|---|---|\n");
@@ -617,19 +602,19 @@ fn metrics_table(rows: &[(&str, &MetricsJson)]) -> String {
         let _ = writeln!(
             t,
             "| {name} | {} | {} | {} | {} | {} | {:.4e} | {:.4} | {:.3e} |",
-            fmt_settle(Some(&m.reaching), m.reaching_time),
-            fmt_settle(m.convergence_at(1e-2), m.convergence_time_1e2),
-            fmt_settle(m.convergence_at(1e-3), m.convergence_time_1e3),
-            fmt_vec(&m.max_abs_u),
-            fmt_vec(&m.total_variation_u),
-            m.control_energy,
-            m.iae,
-            m.final_norm_z,
+            fmt_settle(Some(&m.metrics.reaching), m.metrics.reaching_time),
+            fmt_settle(m.convergence_at(1e-2), m.metrics.convergence_time_1e2),
+            fmt_settle(m.convergence_at(1e-3), m.metrics.convergence_time_1e3),
+            fmt_vec(&m.metrics.max_abs_u),
+            fmt_vec(&m.metrics.total_variation_u),
+            m.metrics.control_energy,
+            m.metrics.iae,
+            m.metrics.final_norm_z,
         );
     }
-    let last_only = rows
-        .iter()
-        .any(|(_, m)| m.reaching.samples == 1 || m.convergence.iter().any(|c| c.samples == 1));
+    let last_only = rows.iter().any(|(_, m)| {
+        m.metrics.reaching.samples == 1 || m.metrics.convergence.iter().any(|c| c.samples == 1)
+    });
     if last_only {
         t.push_str("\n† Only the last output sample is below ε: the time is t_final itself and says nothing about staying below (metrics.json: `samples` = 1, `dwell` = 0).\n");
     }
@@ -785,7 +770,7 @@ pub fn run(
                 .join(", ")
         );
         let _ = writeln!(report, "### Comparison\n");
-        let rows: Vec<(&str, &MetricsJson)> = ctrl
+        let rows: Vec<(&str, &RunSummary)> = ctrl
             .iter()
             .enumerate()
             .map(|(k, d)| (METHODS[k].1, &d.metrics))

@@ -5,137 +5,13 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::Serialize;
 use smc_core::{Controller, Plant};
-use smc_scenario::run::{status_text, RunError};
+use smc_scenario::run::{RunError, RunSummary};
 use smc_scenario::Scenario;
-use smc_sim::{Metrics, Record, SimOptions, SimOutcome, StopReason};
+use smc_sim::{Record, SimOptions, SimOutcome};
 
 use crate::output::{self, RunData, StagedDir};
 use crate::plot::{self, Figure, Panel, Series};
-
-/// `metrics.json`, one run.
-#[derive(Clone, Debug, Serialize)]
-pub struct MetricsJson {
-    /// Scenario name.
-    pub scenario: String,
-    /// Control law.
-    pub controller: String,
-    /// Integrator.
-    pub integrator: String,
-    /// "completed" or a description of the fault that stopped the run.
-    pub status: String,
-    /// Time reached.
-    pub t_final: f64,
-    /// ε_s of the reaching time.
-    pub reach_eps: f64,
-    /// First time after which ‖s‖ < ε_s for good (s).
-    pub reaching_time: Option<f64>,
-    /// First time after which ‖z‖ < 1e-2 for good (s).
-    #[serde(rename = "convergence_time_1e-2")]
-    pub convergence_time_1e2: Option<f64>,
-    /// First time after which ‖z‖ < 1e-3 for good (s).
-    #[serde(rename = "convergence_time_1e-3")]
-    pub convergence_time_1e3: Option<f64>,
-    /// ∫‖z‖dt.
-    pub iae: f64,
-    /// ∫‖z‖²dt.
-    pub ise: f64,
-    /// ∫t‖z‖dt.
-    pub itae: f64,
-    /// max |u_i| per input.
-    pub max_abs_u: Vec<f64>,
-    /// Total variation of u_i on the output grid.
-    pub total_variation_u: Vec<f64>,
-    /// ∫‖u‖²dt.
-    pub control_energy: f64,
-    /// ‖z(t_final)‖.
-    pub final_norm_z: f64,
-    /// κ̂ at the end (null where the law has none).
-    pub final_kappa_hat: Option<f64>,
-    /// Right-hand side evaluations.
-    pub rhs_evaluations: u64,
-    /// Accepted integrator steps.
-    pub accepted_steps: u64,
-    /// Wall time of the simulation (s).
-    pub wall_seconds: f64,
-    /// `reaching_time` with its evidence: how long ‖s‖ was observed below `reach_eps`.
-    pub reaching: SettleJson,
-    /// Reaching times of ‖s‖ at ε = 1e-2 and 1e-3 (`smc_sim::metrics::SETTLE_EPS`), with dwell.
-    pub reaching_times: Vec<SettleJson>,
-    /// Convergence times of ‖z‖ at ε = 1e-2 and 1e-3, with dwell (the times equal
-    /// `convergence_time_1e-2` / `_1e-3`).
-    pub convergence: Vec<SettleJson>,
-    /// Controller evaluations outside right-hand sides (grid recording, sample instants).
-    pub controller_evaluations: u64,
-    /// Rejected integrator steps (dopri5; 0 for fixed steps).
-    pub rejected_steps: u64,
-}
-
-/// A "stays below ε" time and the evidence behind it (`smc_sim::metrics::SettleTime`): the
-/// first output-grid time from which the norm stays below ε up to the end of the run, how long
-/// it was observed to stay there, and on how many grid samples. `samples = 1` (dwell 0) means
-/// only the last sample is below ε, which says nothing about staying.
-#[derive(Clone, Copy, Debug, Serialize)]
-pub struct SettleJson {
-    /// The threshold ε (strict: norm < ε).
-    pub eps: f64,
-    /// The time (s), or null if the last sample is not below ε.
-    pub time: Option<f64>,
-    /// t_final − time (s); 0 when `time` is null or only the last sample is below ε.
-    pub dwell: f64,
-    /// Grid samples in the below-ε tail (0 when `time` is null).
-    pub samples: usize,
-}
-
-impl From<&smc_sim::metrics::SettleTime> for SettleJson {
-    fn from(s: &smc_sim::metrics::SettleTime) -> Self {
-        Self {
-            eps: s.eps,
-            time: s.time,
-            dwell: s.dwell,
-            samples: s.samples,
-        }
-    }
-}
-
-impl MetricsJson {
-    /// The convergence entry at ε (None if the simulator did not compute that ε).
-    pub fn convergence_at(&self, eps: f64) -> Option<&SettleJson> {
-        self.convergence.iter().find(|c| c.eps == eps)
-    }
-
-    /// From the simulator's metrics.
-    pub fn new(sc: &Scenario, law: &str, m: &Metrics, stop: &StopReason, t_reached: f64) -> Self {
-        Self {
-            scenario: sc.name.clone(),
-            controller: law.to_string(),
-            integrator: sc.integrator.name().to_string(),
-            status: status_text(stop),
-            t_final: t_reached,
-            reach_eps: m.reach_eps,
-            reaching_time: m.reaching_time,
-            convergence_time_1e2: m.convergence_time_1e2,
-            convergence_time_1e3: m.convergence_time_1e3,
-            iae: m.iae,
-            ise: m.ise,
-            itae: m.itae,
-            max_abs_u: m.max_abs_u.clone(),
-            total_variation_u: m.total_variation_u.clone(),
-            control_energy: m.control_energy,
-            final_norm_z: m.final_norm_z,
-            final_kappa_hat: m.final_kappa_hat,
-            rhs_evaluations: m.rhs_evals,
-            accepted_steps: m.accepted_steps,
-            wall_seconds: m.wall_seconds,
-            reaching: (&m.reaching).into(),
-            reaching_times: m.reaching_times.iter().map(SettleJson::from).collect(),
-            convergence: m.convergence.iter().map(SettleJson::from).collect(),
-            controller_evaluations: m.controller_evals,
-            rejected_steps: m.rejected_steps,
-        }
-    }
-}
 
 /// Copies a record into [`RunData`].
 pub fn run_data(label: &str, rec: &Record) -> RunData {
@@ -374,7 +250,7 @@ pub fn write_run(
     dir: &StagedDir,
     sc: &Scenario,
     data: &RunData,
-    metrics: &MetricsJson,
+    metrics: &RunSummary,
     figures: bool,
 ) -> anyhow::Result<()> {
     output::write_csv(&dir.file("trajectory.csv"), data)?;

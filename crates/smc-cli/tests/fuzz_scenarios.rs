@@ -85,42 +85,35 @@ fn check_valid(sc: &Scenario) -> Result<(), String> {
         _ => {}
     }
     match &sc.controller {
-        ControllerSpec::PaperAsta {
-            k1,
-            k2,
-            k3,
-            delta,
-            kappa0,
-            ..
-        } => {
-            for (k, x) in [("k1", k1), ("k2", k2), ("k3", k3), ("delta", delta)] {
-                pos(k, *x)?;
+        ControllerSpec::PaperAsta { gains: g, .. } => {
+            for (k, x) in [("k1", g.k1), ("k2", g.k2), ("k3", g.k3), ("delta", g.delta)] {
+                pos(k, x)?;
             }
-            fin("kappa0", *kappa0)?;
-            if *kappa0 < 0.0 {
+            fin("kappa0", g.kappa_hat0)?;
+            if g.kappa_hat0 < 0.0 {
                 return Err("kappa0 < 0 accepted".into());
             }
         }
-        ControllerSpec::FirstOrder { k, phi, k_lin, .. } => {
-            pos("k", *k)?;
-            pos("phi", *phi)?;
-            fin("k_lin", *k_lin)?;
+        ControllerSpec::FirstOrder(p) => {
+            pos("k", p.k)?;
+            if let Some(phi) = p.switching.width() {
+                pos("phi", phi)?;
+            }
+            fin("k_lin", p.proportional)?;
         }
-        ControllerSpec::Sta { k1, k2, .. } => {
-            pos("k1", *k1)?;
-            pos("k2", *k2)?;
+        ControllerSpec::Sta { gains, .. } => {
+            pos("k1", gains.k1)?;
+            pos("k2", gains.k2)?;
         }
-        ControllerSpec::Msta { k1, k2, k3 } => {
-            pos("k1", *k1)?;
-            pos("k2", *k2)?;
-            pos("k3", *k3)?;
+        ControllerSpec::Msta(g) => {
+            pos("k1", g.k1)?;
+            pos("k2", g.k2)?;
+            pos("k3", g.k3)?;
         }
-        ControllerSpec::ShtesselAsta {
-            alpha0, alpha_min, ..
-        } => {
-            pos("alpha0", *alpha0)?;
-            pos("alpha_min", *alpha_min)?;
-            if alpha0 < alpha_min {
+        ControllerSpec::ShtesselAsta(p) => {
+            pos("alpha0", p.alpha0)?;
+            pos("alpha_min", p.alpha_min)?;
+            if p.alpha0 < p.alpha_min {
                 return Err("alpha0 < alpha_min accepted".into());
             }
         }

@@ -133,7 +133,7 @@ fn assumptions(
     a: &nalgebra::DMatrix<f64>,
     b: &nalgebra::DMatrix<f64>,
 ) -> Result<Vec<Section>, ScenarioError> {
-    let lin = |e: smc_linalg::LinalgError| sc.source.invalid("plant", e.to_string());
+    let lin = |e: smc_linalg::LinalgError| sc.source.rejected("plant", e);
     let mut s1 = Section::new("Assumption 1 (controllability of (A, B), PBH test per eigenvalue)");
     let ctrb = controllability(a, b, Tolerance::Auto).map_err(lin)?;
     for line in ctrb.summary().lines() {
@@ -166,7 +166,7 @@ fn theorem1_section(
     let p = sc.n - sc.m;
     let a11 = a_star.view((0, 0), (p, p)).into_owned();
     let a12 = a_star.view((0, p), (p, sc.m)).into_owned();
-    let surf_err = |e: smc_surface::SurfaceError| sc.source.invalid("surface", e.to_string());
+    let surf_err = |e: smc_surface::SurfaceError| sc.source.rejected("surface", e);
     let SurfaceSpec::Nonlinear {
         upsilon,
         lambda,
@@ -254,18 +254,20 @@ fn law_section(
         sc.controller.law()
     ));
     match &sc.controller {
-        ControllerSpec::PaperAsta { k1, k2, k3, delta, .. } => {
+        ControllerSpec::PaperAsta { gains, .. } => {
+            let (k1, k2, k3, delta) = (gains.k1, gains.k2, gains.k3, gains.delta);
             r.cond(
-                *k1 > 0.0 && *k2 > 0.0 && *k3 > 0.0 && *delta > 0.0,
+                k1 > 0.0 && k2 > 0.0 && k3 > 0.0 && delta > 0.0,
                 format!("Theorem 2: k1 = {k1}, k2 = {k2}, k3 = {k3}, δ = {delta} all > 0 ⇒ V̇2 ≤ −½(k1‖ξ1‖ + k3‖ξ1‖²), eq. (38)"),
             );
             r.info("    (requires Assumption 4, ‖d‖ ≤ κ‖s‖^(1/2), eq. (25), with κ unknown)");
         }
-        ControllerSpec::Sta { k1, k2, lipschitz } => match lipschitz {
+        ControllerSpec::Sta { gains, lipschitz } => match lipschitz {
             Some(l) => {
-                let rep = smc_control::SuperTwistingGains { k1: *k1, k2: *k2 }
+                let k2 = gains.k2;
+                let rep = gains
                     .check(*l)
-                    .map_err(|e| sc.source.invalid("controller.lipschitz", e.to_string()))?;
+                    .map_err(|e| sc.source.rejected("controller.lipschitz", e))?;
                 r.cond(
                     rep.pass,
                     format!(
@@ -276,7 +278,8 @@ fn law_section(
             }
             None => r.info("    no `lipschitz` bound given: the Moreno–Osorio condition k2 > L + 2L²/k1² is not checked"),
         },
-        ControllerSpec::FirstOrder { k, .. } => {
+        ControllerSpec::FirstOrder(p) => {
+            let k = p.k;
             r.info(format!("    reaching condition K = {k} ≥ ‖QB* d‖∞ + η needs a bound on d (not known here): not checked"));
         }
         ControllerSpec::Msta { .. } => {

@@ -136,7 +136,8 @@ pub enum RawController {
         k3: f64,
         /// δ > 0 (eq. 28).
         delta: f64,
-        /// κ̂(0) ≥ 0 (default 1).
+        /// κ̂(0) ≥ 0 (default 1); also accepted as `kappa_hat0`, the library's name.
+        #[serde(alias = "kappa_hat0")]
         kappa0: Option<f64>,
         /// Safeguard: adaptation stops while ‖s‖ < dead_zone (default 0 = off).
         dead_zone: Option<f64>,
@@ -151,7 +152,8 @@ pub enum RawController {
     SmcSign {
         /// Switching gain k > 0.
         k: f64,
-        /// Optional proportional gain on s (default 0).
+        /// Optional proportional gain on s (default 0); also accepted as `proportional`.
+        #[serde(alias = "proportional")]
         k_lin: Option<f64>,
     },
     /// First-order SMC with a boundary layer sat(s/φ).
@@ -160,7 +162,8 @@ pub enum RawController {
         k: f64,
         /// Boundary-layer width φ > 0.
         phi: f64,
-        /// Optional proportional gain on s (default 0).
+        /// Optional proportional gain on s (default 0); also accepted as `proportional`.
+        #[serde(alias = "proportional")]
         k_lin: Option<f64>,
     },
     /// First-order SMC with tanh(s/φ).
@@ -169,7 +172,8 @@ pub enum RawController {
         k: f64,
         /// Smoothing width φ > 0.
         phi: f64,
-        /// Optional proportional gain on s (default 0).
+        /// Optional proportional gain on s (default 0); also accepted as `proportional`.
+        #[serde(alias = "proportional")]
         k_lin: Option<f64>,
     },
     /// Levant's super-twisting algorithm, componentwise.

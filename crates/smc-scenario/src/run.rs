@@ -3,10 +3,10 @@
 //! command-line bar, a GUI or nothing at all can watch the run.
 
 use smc_core::{Controller, Plant};
-use smc_integrate::{DormandPrince, DpOptions, Euler, Rk4};
-use smc_sim::{Flow, SimOptions, SimOutcome, Simulation, StopReason};
+use smc_sim::metrics::SettleTime;
+use smc_sim::{Flow, Metrics, SimOptions, SimOutcome, Simulation, StopReason};
 
-use crate::spec::{IntegratorSpec, Mode, Scenario};
+use crate::spec::{Mode, Scenario};
 
 /// Human-readable stop reason (the `status` of `metrics.json`).
 pub fn status_text(stop: &StopReason) -> String {
@@ -25,15 +25,10 @@ pub fn sim_options(sc: &Scenario) -> SimOptions {
     o.divergence_bound = s.divergence_bound;
     o.mode = match s.mode {
         Mode::Continuous => smc_sim::Mode::Continuous,
-        Mode::Sampled { ts } => {
-            let substeps = match sc.integrator {
-                IntegratorSpec::Euler { h } | IntegratorSpec::Rk4 { h } => {
-                    ((ts / h).round() as usize).max(1)
-                }
-                IntegratorSpec::Dopri5 { .. } => 1,
-            };
-            smc_sim::Mode::Sampled { ts, substeps }
-        }
+        Mode::Sampled { ts } => smc_sim::Mode::Sampled {
+            ts,
+            substeps: sc.integrator.substeps_per_sample(ts),
+        },
     };
     o
 }
@@ -66,31 +61,45 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         progress(s.t);
         Flow::Continue
     };
-    let out = match &sc.integrator {
-        IntegratorSpec::Euler { h } => {
-            sim.run_with_observer(&mut Euler::new(*h, dim)?, &z0, &mut obs)?
-        }
-        IntegratorSpec::Rk4 { h } => {
-            sim.run_with_observer(&mut Rk4::new(*h, dim)?, &z0, &mut obs)?
-        }
-        IntegratorSpec::Dopri5 {
-            rtol,
-            atol,
-            h0,
-            h_min,
-            h_max,
-            max_steps,
-        } => {
-            let o = DpOptions {
-                rtol: *rtol,
-                atol: *atol,
-                h_init: h0.unwrap_or(0.0),
-                h_min: *h_min,
-                h_max: *h_max,
-                max_steps: *max_steps,
-            };
-            sim.run_with_observer(&mut DormandPrince::new(o, dim)?, &z0, &mut obs)?
-        }
-    };
+    let mut stepper = sc.integrator.build(dim)?;
+    let out = sim.run_with_observer(&mut stepper, &z0, &mut obs)?;
     Ok(out)
+}
+
+/// One run's `metrics.json`: which scenario, law and integrator, how the run ended, and
+/// [`smc_sim::Metrics`] (serialised with its own keys, flattened into the same object).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Control law (the file's `controller.law`).
+    pub controller: String,
+    /// Integrator (`euler`, `rk4`, `dopri5`).
+    pub integrator: String,
+    /// "completed" or a description of the fault that stopped the run ([`status_text`]).
+    pub status: String,
+    /// Time reached (s).
+    pub t_final: f64,
+    /// The simulator's metrics.
+    #[serde(flatten)]
+    pub metrics: Metrics,
+}
+
+impl RunSummary {
+    /// The summary of an outcome of `sc` run with law `law`.
+    pub fn new(sc: &Scenario, law: &str, out: &SimOutcome) -> Self {
+        Self {
+            scenario: sc.name.clone(),
+            controller: law.to_string(),
+            integrator: sc.integrator.name().to_string(),
+            status: status_text(&out.stop),
+            t_final: out.t_reached,
+            metrics: out.metrics.clone(),
+        }
+    }
+
+    /// The convergence entry of ‖z‖ at ε (None if the simulator did not compute that ε).
+    pub fn convergence_at(&self, eps: f64) -> Option<&SettleTime> {
+        self.metrics.convergence.iter().find(|c| c.eps == eps)
+    }
 }

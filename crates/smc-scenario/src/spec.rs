@@ -7,6 +7,11 @@
 use std::fmt;
 use std::path::PathBuf;
 
+use smc_control::{
+    AdaptationSafeguards, AdaptiveStaParams, FirstOrderSmcParams, PaperAstaGains,
+    SuperTwistingGains, UnitVectorStaGains,
+};
+use smc_core::Switching;
 use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
 
 use crate::locate::{locate, LineCol};
@@ -52,9 +57,20 @@ pub enum ScenarioError {
     /// The TOML does not parse or does not match the schema (unknown key, wrong type, …).
     #[error("{0}")]
     Syntax(Diagnostic),
-    /// A value is out of range, a shape is wrong, or the library rejected the design.
+    /// A value is out of range, a shape is wrong, or a cross-key rule fails.
     #[error("{0}")]
     Invalid(Diagnostic),
+    /// A library part (a constructor of `smc-control`, `smc-surface`, `smc-plant`,
+    /// `smc-compare`, …) rejected the input: the diagnostic says where in the file, `cause` is
+    /// the library's own typed error, whose message is the diagnostic's message.
+    #[error("{diagnostic}")]
+    Rejected {
+        /// Where, and the message.
+        diagnostic: Diagnostic,
+        /// The library's error.
+        #[source]
+        cause: Box<dyn std::error::Error + Send + Sync>,
+    },
 }
 
 impl ScenarioError {
@@ -62,7 +78,7 @@ impl ScenarioError {
     pub fn diagnostic(&self) -> Option<&Diagnostic> {
         match self {
             Self::Io { .. } => None,
-            Self::Syntax(d) | Self::Invalid(d) => Some(d),
+            Self::Syntax(d) | Self::Invalid(d) | Self::Rejected { diagnostic: d, .. } => Some(d),
         }
     }
 }
@@ -87,6 +103,50 @@ impl Source {
             pos,
             message: message.into(),
         })
+    }
+}
+
+impl Source {
+    /// A library error at `key` (the first of `keys` that the file spells out, so that a key
+    /// written under an alias is still located; the first one otherwise), keeping the error as
+    /// the cause; `hint` is appended to its message.
+    pub fn rejected_at<E>(&self, keys: &[&str], cause: E, hint: &str) -> ScenarioError
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        let (key, pos) = keys
+            .iter()
+            .find_map(|k| locate(&self.text, k).map(|p| (*k, Some(p))))
+            .unwrap_or((keys.first().copied().unwrap_or(""), None));
+        ScenarioError::Rejected {
+            diagnostic: Diagnostic {
+                file: self.file.clone(),
+                key: key.to_string(),
+                pos,
+                message: format!("{cause}{hint}"),
+            },
+            cause: Box::new(cause),
+        }
+    }
+
+    /// A library error at `key` with a context before its message (`"{context}: {cause}"`).
+    pub fn rejected_in<E>(&self, key: &str, context: &str, cause: E) -> ScenarioError
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        let mut err = self.rejected_at(&[key], cause, "");
+        if let ScenarioError::Rejected { diagnostic, .. } = &mut err {
+            diagnostic.message = format!("{context}: {}", diagnostic.message);
+        }
+        err
+    }
+
+    /// [`Source::rejected_at`] one key, no hint.
+    pub fn rejected<E>(&self, key: impl AsRef<str>, cause: E) -> ScenarioError
+    where
+        E: std::error::Error + Send + Sync + 'static,
+    {
+        self.rejected_at(&[key.as_ref()], cause, "")
     }
 }
 
@@ -273,18 +333,6 @@ impl SurfaceSpec {
     }
 }
 
-/// The switching function of the comparison laws (`smc_compare::Switching`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SwitchingSpec {
-    /// Componentwise sgn(s_i), sgn(0) = 0.
-    Sign,
-    /// Componentwise sat(s_i/φ).
-    Sat {
-        /// φ > 0.
-        phi: f64,
-    },
-}
-
 /// The rate target `ln(100)/(T/2)` (`smc_compare::rate_target`) that the comparison laws'
 /// default gains follow, with `T` the file's `simulation.t_final`.
 pub fn default_rate(t_final: f64) -> f64 {
@@ -295,59 +343,30 @@ pub fn default_rate(t_final: f64) -> f64 {
     }
 }
 
-/// The feedback law and its gains (validated where the range is known without the plant).
+/// The feedback law and its gains. The laws of `smc-control` carry that crate's own parameter
+/// types (their range rules are the library constructors', which validation runs); the
+/// comparison laws' parameters need the plant and are checked when they are built.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControllerSpec {
     /// Eq. (26)–(28).
     PaperAsta {
-        /// k1.
-        k1: f64,
-        /// k2.
-        k2: f64,
-        /// k3.
-        k3: f64,
-        /// δ.
-        delta: f64,
-        /// κ̂(0).
-        kappa0: f64,
-        /// Adaptation freezes while ‖s‖ < dead_zone (0 = off).
-        dead_zone: f64,
-        /// Leakage rate (0 = off).
-        leakage: f64,
-        /// Leakage target (None = κ̂(0)).
-        leakage_target: Option<f64>,
-        /// Upper clip of κ̂ (∞ = off).
-        kappa_max: f64,
+        /// k1, k2, k3, δ, κ̂(0).
+        gains: PaperAstaGains,
+        /// Dead zone, leakage and bound of the adaptation (defaults: off).
+        safeguards: AdaptationSafeguards,
     },
-    /// Equivalent control + k ψ(s) + k_lin s with ψ = sgn, sat(·/φ) or tanh(·/φ).
-    FirstOrder {
-        /// "smc-sign", "smc-sat" or "smc-tanh".
-        law: &'static str,
-        /// k.
-        k: f64,
-        /// φ (1 for sign, unused).
-        phi: f64,
-        /// k_lin.
-        k_lin: f64,
-    },
+    /// Equivalent control + K ψ(s) + q s with ψ = sgn, sat(·/φ) or tanh(·/φ)
+    /// (`smc-sign`, `smc-sat`, `smc-tanh`).
+    FirstOrder(FirstOrderSmcParams),
     /// Levant STA.
     Sta {
-        /// k1.
-        k1: f64,
-        /// k2.
-        k2: f64,
-        /// L for the gain check.
+        /// k1, k2.
+        gains: SuperTwistingGains,
+        /// L for the gain check of `smc check`.
         lipschitz: Option<f64>,
     },
     /// Nagesh–Edwards multivariable STA.
-    Msta {
-        /// k1.
-        k1: f64,
-        /// k2.
-        k2: f64,
-        /// k3.
-        k3: f64,
-    },
+    Msta(UnitVectorStaGains),
     /// TSMC-LMI, a RECONSTRUCTION of the paper's ref. \[22\] (`smc_compare::TsmcLmi`). Defaults
     /// (applied at validation, from the file's `t_final` T; `--t-final` does not change them):
     /// `decay = ln(100)/(T/2)`, `riccati_q = I`, `riccati_r = I`, `cnf_beta = 1`,
@@ -377,7 +396,7 @@ pub enum ControllerSpec {
         /// η > 0.
         eta: f64,
         /// Switching function.
-        switching: SwitchingSpec,
+        switching: Switching,
     },
     /// SMC-NDO, a RECONSTRUCTION of the paper's ref. \[28\] (`smc_compare::SmcNdo`) over the
     /// linear surface s = Q z of `[surface]`. Defaults: `k = ln(100)/(T/2)` (T the file's
@@ -388,31 +407,14 @@ pub enum ControllerSpec {
         /// ε ≥ 0.
         epsilon: f64,
         /// Switching function.
-        switching: SwitchingSpec,
+        switching: Switching,
         /// Observer gain: `Ok(ℓ)` for L = ℓ(BᵀB)⁻¹Bᵀ, `Err(L)` for a full m×n matrix.
         observer: Result<f64, Mat>,
         /// d̂(0) (length m).
         d_hat0: Vec<f64>,
     },
-    /// Shtessel adaptive STA.
-    ShtesselAsta {
-        /// α(0).
-        alpha0: f64,
-        /// ω1.
-        omega1: f64,
-        /// γ1.
-        gamma1: f64,
-        /// μ.
-        mu: f64,
-        /// α_m.
-        alpha_min: f64,
-        /// η.
-        eta: f64,
-        /// ε.
-        epsilon: f64,
-        /// λ.
-        lambda: f64,
-    },
+    /// Shtessel–Taleb–Plestan adaptive STA.
+    ShtesselAsta(AdaptiveStaParams),
 }
 
 impl ControllerSpec {
@@ -420,10 +422,14 @@ impl ControllerSpec {
     pub fn law(&self) -> &'static str {
         match self {
             Self::PaperAsta { .. } => "paper-asta",
-            Self::FirstOrder { law, .. } => law,
+            Self::FirstOrder(p) => match p.switching {
+                Switching::Sign => "smc-sign",
+                Switching::Saturation { .. } => "smc-sat",
+                Switching::Tanh { .. } => "smc-tanh",
+            },
             Self::Sta { .. } => "sta",
-            Self::Msta { .. } => "msta",
-            Self::ShtesselAsta { .. } => "shtessel-asta",
+            Self::Msta(_) => "msta",
+            Self::ShtesselAsta(_) => "shtessel-asta",
             Self::TsmcLmi { .. } => "tsmc-lmi",
             Self::SmcNdo { .. } => "smc-ndo",
         }
@@ -441,46 +447,10 @@ pub struct ActuatorSpec {
     pub freeze_adaptation: bool,
 }
 
-/// The ODE integrator.
-#[derive(Clone, Debug, PartialEq)]
-pub enum IntegratorSpec {
-    /// Explicit Euler with step h.
-    Euler {
-        /// h.
-        h: f64,
-    },
-    /// RK4 with step h.
-    Rk4 {
-        /// h.
-        h: f64,
-    },
-    /// Dormand–Prince 5(4).
-    Dopri5 {
-        /// rtol.
-        rtol: f64,
-        /// atol.
-        atol: f64,
-        /// Initial step (None: automatic).
-        h0: Option<f64>,
-        /// Minimum step.
-        h_min: f64,
-        /// Maximum step.
-        h_max: f64,
-        /// Step budget.
-        max_steps: u64,
-    },
-}
-
-impl IntegratorSpec {
-    /// Short name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Euler { .. } => "euler",
-            Self::Rk4 { .. } => "rk4",
-            Self::Dopri5 { .. } => "dopri5",
-        }
-    }
-}
+/// The ODE integrator: `smc_integrate`'s run-time stepper description (Euler and RK4 with a
+/// step `h`, Dormand–Prince 5(4) with its options; `h_init = 0` picks the initial step
+/// automatically).
+pub type IntegratorSpec = smc_integrate::StepperConfig;
 
 /// Continuous-time or sampled-data (zero-order hold) control.
 #[derive(Clone, Copy, Debug, PartialEq)]

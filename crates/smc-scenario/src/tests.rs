@@ -46,7 +46,7 @@ fn paper_duffing_parses() {
     let s = p(DUFFING).unwrap();
     assert_eq!((s.n, s.m), (2, 1));
     assert_eq!(s.plant, PlantSpec::paper_duffing());
-    assert!(matches!(s.controller, ControllerSpec::PaperAsta { k1, .. } if k1 == 15.0));
+    assert!(matches!(s.controller, ControllerSpec::PaperAsta { gains, .. } if gains.k1 == 15.0));
     assert_eq!(s.simulation.dt_out, 1e-3);
 }
 

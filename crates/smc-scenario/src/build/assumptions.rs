@@ -17,9 +17,9 @@ fn linear_pair(src: &Source, a: &Mat, b: &Mat) -> Result<(), ScenarioError> {
     let (am, bm) = (dmat(a), dmat(b));
     input_rank(&bm, Tolerance::Auto)
         .and_then(|r| r.check())
-        .map_err(|e| src.invalid("plant.b", e.to_string()))?;
+        .map_err(|e| src.rejected("plant.b", e))?;
     check_controllable(&am, &bm, Tolerance::Auto)
-        .map_err(|e| src.invalid("plant.a", format!("Assumption 1 fails: {e}")))?;
+        .map_err(|e| src.rejected_in("plant.a", "Assumption 1 fails", e))?;
     Ok(())
 }
 
@@ -32,13 +32,11 @@ fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
     }
     let (a, b) = super::pair(sc)?;
     check_controllable(&a, &b, Tolerance::Auto).map_err(|e| {
-        sc.source.invalid(
-            "plant",
-            format!(
-                "Assumption 1 fails for system = \"{}\" with these parameters: {e}",
-                sc.plant.name()
-            ),
-        )
+        let context = format!(
+            "Assumption 1 fails for system = \"{}\" with these parameters",
+            sc.plant.name()
+        );
+        sc.source.rejected_in("plant", &context, e)
     })?;
     Ok(())
 }

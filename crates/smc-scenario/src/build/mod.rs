@@ -7,27 +7,24 @@ mod assumptions;
 pub use assumptions::check_assumptions;
 
 use nalgebra::{DMatrix, Dim, Dyn};
+use smc_compare::{CompareError, MatrixKey, SmcNdo, SmcNdoParams, TsmcLmi, TsmcLmiParams};
 use smc_control::{
-    AdaptationSafeguards, AdaptiveStaParams, AdaptiveSuperTwisting, AntiWindup, ControlError,
-    ControllerOptions, FirstOrderSmc, FirstOrderSmcParams, PaperAsta, PaperAstaGains, ReachingLaw,
-    Saturation, SlidingModeController, SuperTwisting, SuperTwistingGains, Switching, UnitVectorSta,
-    UnitVectorStaGains,
+    AdaptiveSuperTwisting, AntiWindup, ControlError, ControllerOptions, FirstOrderSmc, PaperAsta,
+    ReachingLaw, Saturation, SlidingModeController, SuperTwisting, UnitVectorSta,
 };
-use smc_core::{Controller, NominalModel, Plant, SlidingSurface};
-use smc_surface::{InitialState, JacobianForm, LinearSurface, NonlinearSurface, SurfaceError};
-
-use smc_compare::{CompareError, SmcNdo, SmcNdoParams, TsmcLmi, TsmcLmiParams};
-use smc_core::{Disturbance, PlantInput};
+use smc_core::{Controller, Disturbance, NominalModel, Plant, PlantInput, SlidingSurface};
 use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
 use smc_plant::{
     ModelDims, NoDisturbance, PlantError, RegularFormModel, TimeScaled, UncertainPlant,
     ZeroNonlinearity,
 };
+use smc_surface::{InitialState, JacobianForm, LinearSurface, NonlinearSurface, SurfaceError};
 
 use crate::spec::{
     ControllerSpec, JacobianKind, Mat, Mode, Nonlinearity, PlantSpec, Scenario, ScenarioError,
-    SurfaceSpec, SwitchingSpec, UncertaintySpec,
+    SurfaceSpec, UncertaintySpec,
 };
+use crate::validate;
 
 /// The runtime-chosen controller type: the equivalent-control controller of eq. (26) over boxed
 /// parts.
@@ -77,7 +74,7 @@ fn plant_err(sc: &Scenario, e: PlantError) -> ScenarioError {
         (_, PlantError::SingularInputMatrix { .. }) => b2_key(sc).to_string(),
         _ => "plant".to_string(),
     };
-    sc.source.invalid(key, e.to_string())
+    sc.source.rejected(key, e)
 }
 
 /// The plant's (A*, B*) in regular form (eq. 5–7), as nalgebra matrices, read from the model
@@ -279,13 +276,14 @@ impl Plant<f64> for ReferenceSurfacePlant {
     }
 }
 
+/// A surface construction error at `surface.<param>` when it names one of the file's keys
+/// ([`SurfaceError::param`]), else at `surface`.
 fn surface_err(sc: &Scenario, e: SurfaceError) -> ScenarioError {
-    let msg = e.to_string();
-    let key = ["upsilon", "lambda", "gamma", "alpha"]
-        .into_iter()
-        .find(|k| msg.contains(k))
-        .map_or_else(|| "surface".to_string(), |k| format!("surface.{k}"));
-    sc.source.invalid(key, msg)
+    let key = match e.param() {
+        Some(p @ ("upsilon" | "lambda" | "gamma" | "alpha")) => format!("surface.{p}"),
+        _ => "surface".to_string(),
+    };
+    sc.source.rejected(key, e)
 }
 
 /// The sliding surface of the scenario (s(z) of eq. 9 or s = Qz).
@@ -324,33 +322,20 @@ pub fn build_surface(sc: &Scenario) -> Result<Box<dyn SlidingSurface<f64>>, Scen
     }
 }
 
+/// A controller construction error: the conditioning and the regular form of QB* are B's (QB*
+/// = [Υ I]·[0; B2] = B2 whatever Υ is); parameter errors go to their keys
+/// ([`validate::control_error`]).
 fn control_err(sc: &Scenario, e: ControlError) -> ScenarioError {
-    let key = match &e {
-        ControlError::InvalidParameter { name, .. } => {
-            let k = match *name {
-                "kappa_hat0" => "kappa0",
-                "proportional" => "k_lin",
-                other => other,
-            };
-            if *name == "u_max" {
-                "actuator.u_max".to_string()
-            } else {
-                format!("controller.{k}")
-            }
-        }
-        // QB* = [Υ I]·[0; B2] = B2 whatever Υ is: the conditioning is B's.
-        ControlError::IllConditioned { .. } => b2_key(sc).to_string(),
-        ControlError::NotRegularForm { .. } => b2_key(sc).to_string(),
-        ControlError::NonFinite { what, .. } if what.contains('Q') => "surface".to_string(),
-        _ => "controller".to_string(),
-    };
-    let hint = match &e {
-        ControlError::IllConditioned { .. } => {
-            " — QB* = B2 + Υ·0 must be invertible: check B (plant.b) and that Q = [Υ I] (eq. 26)"
-        }
-        _ => "",
-    };
-    sc.source.invalid(key, format!("{e}{hint}"))
+    match &e {
+        ControlError::IllConditioned { .. } => sc.source.rejected_at(
+            &[b2_key(sc)],
+            e,
+            " — QB* = B2 + Υ·0 must be invertible: check B (plant.b) and that Q = [Υ I] (eq. 26)",
+        ),
+        ControlError::NotRegularForm { .. } => sc.source.rejected(b2_key(sc), e),
+        ControlError::NonFinite { what: "Q", .. } => sc.source.rejected("surface", e),
+        _ => validate::control_error(&sc.source, e),
+    }
 }
 
 /// The reaching law of the scenario.
@@ -358,80 +343,16 @@ pub fn build_law(sc: &Scenario) -> Result<Box<dyn ReachingLaw<f64>>, ScenarioErr
     let m = sc.m;
     let e = |err| control_err(sc, err);
     Ok(match &sc.controller {
-        ControllerSpec::PaperAsta {
-            k1,
-            k2,
-            k3,
-            delta,
-            kappa0,
-            dead_zone,
-            leakage,
-            leakage_target,
-            kappa_max,
-        } => {
-            let gains = PaperAstaGains {
-                k1: *k1,
-                k2: *k2,
-                k3: *k3,
-                delta: *delta,
-                kappa_hat0: *kappa0,
-            };
-            let safe = AdaptationSafeguards {
-                dead_zone: *dead_zone,
-                leakage: *leakage,
-                leakage_target: *leakage_target,
-                kappa_max: *kappa_max,
-            };
-            Box::new(PaperAsta::<f64>::with_safeguards(m, gains, safe).map_err(e)?)
+        ControllerSpec::PaperAsta { gains, safeguards } => {
+            Box::new(PaperAsta::<f64>::with_safeguards(m, *gains, *safeguards).map_err(e)?)
         }
-        ControllerSpec::FirstOrder { law, k, phi, k_lin } => {
-            let switching = match *law {
-                "smc-sat" => Switching::Saturation { phi: *phi },
-                "smc-tanh" => Switching::Tanh { phi: *phi },
-                _ => Switching::Sign,
-            };
-            let p = FirstOrderSmcParams {
-                k: *k,
-                proportional: *k_lin,
-                switching,
-            };
-            Box::new(FirstOrderSmc::<f64>::new(m, p).map_err(e)?)
+        ControllerSpec::FirstOrder(p) => Box::new(FirstOrderSmc::<f64>::new(m, *p).map_err(e)?),
+        ControllerSpec::Sta { gains, .. } => {
+            Box::new(SuperTwisting::<f64>::new(m, *gains).map_err(e)?)
         }
-        ControllerSpec::Sta { k1, k2, .. } => Box::new(
-            SuperTwisting::<f64>::new(m, SuperTwistingGains { k1: *k1, k2: *k2 }).map_err(e)?,
-        ),
-        ControllerSpec::Msta { k1, k2, k3 } => Box::new(
-            UnitVectorSta::<f64>::new(
-                m,
-                UnitVectorStaGains {
-                    k1: *k1,
-                    k2: *k2,
-                    k3: *k3,
-                },
-            )
-            .map_err(e)?,
-        ),
-        ControllerSpec::ShtesselAsta {
-            alpha0,
-            omega1,
-            gamma1,
-            mu,
-            alpha_min,
-            eta,
-            epsilon,
-            lambda,
-        } => {
-            let p = AdaptiveStaParams {
-                omega1: *omega1,
-                gamma1: *gamma1,
-                mu: *mu,
-                alpha_min: *alpha_min,
-                eta: *eta,
-                epsilon: *epsilon,
-                lambda: *lambda,
-                alpha0: *alpha0,
-            };
-            Box::new(AdaptiveSuperTwisting::<f64>::new(m, p).map_err(e)?)
+        ControllerSpec::Msta(gains) => Box::new(UnitVectorSta::<f64>::new(m, *gains).map_err(e)?),
+        ControllerSpec::ShtesselAsta(p) => {
+            Box::new(AdaptiveSuperTwisting::<f64>::new(m, *p).map_err(e)?)
         }
         ControllerSpec::TsmcLmi { .. } | ControllerSpec::SmcNdo { .. } => {
             return Err(sc.source.invalid(
@@ -465,29 +386,22 @@ pub fn build_smc(sc: &Scenario) -> Result<DynSmc, ScenarioError> {
     DynSmc::with_options(surface, model, law, options).map_err(|e| control_err(sc, e))
 }
 
+/// A comparison-law construction error at the most precise key, from the error's structured
+/// fields ([`CompareError::param`], [`MatrixKey`]).
 fn compare_err(sc: &Scenario, e: CompareError) -> ScenarioError {
     let key = match &e {
-        CompareError::InvalidParameter { name, .. } => {
-            let k = match *name {
-                "power γ_t" => "power",
-                "boundary-layer width φ" => "phi",
-                "observer rate ℓ" => "observer_rate",
-                "sample_period" => return sc.source.invalid("simulation.ts", e.to_string()),
-                other => other,
-            };
-            format!("controller.{k}")
-        }
-        CompareError::BadMatrix { what, .. } if what.starts_with("G B") => "controller.g".into(),
-        // Q B* = B2 for Q = [Υ I] (eq. 10), and BᵀB is B's Gram matrix: both are B's.
-        CompareError::BadMatrix { what, .. }
-            if what.starts_with("Q B") || what.starts_with("BᵀB") =>
-        {
-            b2_key(sc).into()
-        }
-        CompareError::BadMatrix { what, .. } if what.contains("L B") => {
-            "controller.observer_gain".into()
-        }
-        CompareError::BadMatrix { what, .. } if what.starts_with("B*") => b2_key(sc).into(),
+        CompareError::InvalidParameter {
+            param: "sample_period",
+            ..
+        } => "simulation.ts".to_string(),
+        CompareError::InvalidParameter { param, .. } => format!("controller.{param}"),
+        CompareError::BadMatrix { which, .. } => match which {
+            MatrixKey::GB => "controller.g".into(),
+            // Q B* = B2 for Q = [Υ I] (eq. 10), and BᵀB is B's Gram matrix: both are B's.
+            MatrixKey::QB | MatrixKey::Btb | MatrixKey::BStar => b2_key(sc).into(),
+            MatrixKey::LB => "controller.observer_gain".into(),
+            _ => "controller".into(),
+        },
         CompareError::DimensionMismatch { what, .. } if what.starts_with("output") => {
             "controller.output".into()
         }
@@ -506,14 +420,7 @@ fn compare_err(sc: &Scenario, e: CompareError) -> ScenarioError {
         }
         _ => "controller".into(),
     };
-    sc.source.invalid(key, e.to_string())
-}
-
-fn switching(s: SwitchingSpec) -> smc_compare::Switching {
-    match s {
-        SwitchingSpec::Sign => smc_compare::Switching::Sign,
-        SwitchingSpec::Sat { phi } => smc_compare::Switching::Saturation { phi },
-    }
+    sc.source.rejected(key, e)
 }
 
 /// `Q = [Υ I]` (eq. 10) as an m×n matrix.
@@ -564,7 +471,7 @@ pub fn tsmc_params(sc: &Scenario, a_star: &DMatrix<f64>) -> Option<TsmcLmiParams
         power: *power,
         d_bar: *d_bar,
         eta: *eta,
-        switching: switching(*sw),
+        switching: *sw,
     })
 }
 
@@ -595,7 +502,7 @@ pub fn ndo_params(sc: &Scenario, b_star: &DMatrix<f64>) -> Result<SmcNdoParams, 
         surface: q_matrix(upsilon),
         k: *k,
         epsilon: *epsilon,
-        switching: switching(*sw),
+        switching: *sw,
         observer_gain,
         d_hat0: d_hat0.clone(),
         sample_period: match sc.simulation.mode {

@@ -111,7 +111,7 @@ fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)) -> f64 {
 fn fixed_h(sc: &Scenario) -> Option<f64> {
     match sc.integrator {
         IntegratorSpec::Euler { h } | IntegratorSpec::Rk4 { h } => Some(h),
-        IntegratorSpec::Dopri5 { .. } => None,
+        IntegratorSpec::Dopri5(_) => None,
     }
 }
 

@@ -28,7 +28,7 @@ fn noise_slot(sc: &Scenario) -> f64 {
     match (sc.simulation.mode, &sc.integrator) {
         (Mode::Sampled { ts }, _) => ts,
         (Mode::Continuous, IntegratorSpec::Euler { h } | IntegratorSpec::Rk4 { h }) => *h,
-        (Mode::Continuous, IntegratorSpec::Dopri5 { .. }) => sc.simulation.dt_out,
+        (Mode::Continuous, IntegratorSpec::Dopri5(_)) => sc.simulation.dt_out,
     }
 }
 

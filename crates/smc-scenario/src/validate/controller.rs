@@ -1,8 +1,55 @@
 //! `[controller]`.
 
+use smc_control::{
+    AdaptationSafeguards, AdaptiveStaParams, AdaptiveSuperTwisting, ControlError, FirstOrderSmc,
+    FirstOrderSmcParams, PaperAsta, PaperAstaGains, SuperTwisting, SuperTwistingGains,
+    UnitVectorSta, UnitVectorStaGains,
+};
+use smc_core::Switching;
+
 use super::V;
 use crate::raw::RawController;
-use crate::spec::{default_rate, ControllerSpec, Mat, ScenarioError, SwitchingSpec};
+use crate::spec::{default_rate, ControllerSpec, Mat, ScenarioError, Source};
+
+/// The file keys of a parameter of an `smc-control` law or of its options: the library's
+/// field name and the older key the file format also accepts (`kappa0` for `kappa_hat0`,
+/// `k_lin` for `proportional`); the saturation bound is `actuator.u_max`.
+pub(crate) fn control_keys(param: &str) -> Vec<String> {
+    match param {
+        "u_max" => vec!["actuator.u_max".into()],
+        "kappa_hat0" => vec!["controller.kappa0".into(), "controller.kappa_hat0".into()],
+        "proportional" => vec!["controller.k_lin".into(), "controller.proportional".into()],
+        other => vec![format!("controller.{other}")],
+    }
+}
+
+/// An `smc-control` parameter error at its key, keeping the library error as the cause. The
+/// parameter is found through the error's structured field ([`ControlError::param`]), never
+/// from its message.
+pub(crate) fn control_error(src: &Source, e: ControlError) -> ScenarioError {
+    let keys = e
+        .param()
+        .map_or_else(|| vec!["controller".to_string()], control_keys);
+    let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
+    src.rejected_at(&keys, e, "")
+}
+
+/// A first-order law: the gains' range rules are `FirstOrderSmc`'s.
+fn first_order(
+    v: &V<'_>,
+    m: usize,
+    k: f64,
+    k_lin: Option<f64>,
+    switching: Switching,
+) -> Result<ControllerSpec, ScenarioError> {
+    let p = FirstOrderSmcParams {
+        k: v.finite("controller.k", k)?,
+        proportional: v.opt_finite("controller.k_lin", k_lin, 0.0)?,
+        switching,
+    };
+    FirstOrderSmc::<f64>::new(m, p).map_err(|e| control_error(v.src, e))?;
+    Ok(ControllerSpec::FirstOrder(p))
+}
 
 /// comparison laws' default rates follow it).
 pub(super) fn controller(
@@ -26,76 +73,59 @@ pub(super) fn controller(
             leakage_target,
             kappa_max,
         } => {
-            let kappa0 = v.opt_nonneg(&key("kappa0"), kappa0, 1.0)?;
-            let kappa_max = match kappa_max {
-                Some(x) => {
-                    let x = v.positive(&key("kappa_max"), x)?;
-                    if x < kappa0 {
-                        return Err(v.src.invalid(
-                            key("kappa_max"),
-                            format!("must be >= kappa0 = {kappa0}, got {x}"),
-                        ));
-                    }
-                    x
-                }
-                None => f64::INFINITY,
+            let d = AdaptationSafeguards::default();
+            let gains = PaperAstaGains {
+                k1: v.finite(&key("k1"), k1)?,
+                k2: v.finite(&key("k2"), k2)?,
+                k3: v.finite(&key("k3"), k3)?,
+                delta: v.finite(&key("delta"), delta)?,
+                kappa_hat0: v.opt_finite(&key("kappa0"), kappa0, 1.0)?,
             };
-            let leakage_target = match leakage_target {
-                Some(x) => {
-                    let x = v.nonneg(&key("leakage_target"), x)?;
-                    if x > kappa_max {
-                        return Err(v.src.invalid(
-                            key("leakage_target"),
-                            format!("must be <= kappa_max = {kappa_max}, got {x}"),
-                        ));
-                    }
-                    Some(x)
-                }
-                None => None,
+            let safeguards = AdaptationSafeguards {
+                dead_zone: v.opt_finite(&key("dead_zone"), dead_zone, d.dead_zone)?,
+                leakage: v.opt_finite(&key("leakage"), leakage, d.leakage)?,
+                leakage_target: match leakage_target {
+                    Some(x) => Some(v.finite(&key("leakage_target"), x)?),
+                    None => None,
+                },
+                kappa_max: v.opt_finite(&key("kappa_max"), kappa_max, d.kappa_max)?,
             };
-            ControllerSpec::PaperAsta {
-                k1: v.positive(&key("k1"), k1)?,
-                k2: v.positive(&key("k2"), k2)?,
-                k3: v.positive(&key("k3"), k3)?,
-                delta: v.positive(&key("delta"), delta)?,
-                kappa0,
-                dead_zone: v.opt_nonneg(&key("dead_zone"), dead_zone, 0.0)?,
-                leakage: v.opt_nonneg(&key("leakage"), leakage, 0.0)?,
-                leakage_target,
-                kappa_max,
+            PaperAsta::<f64>::with_safeguards(m, gains, safeguards)
+                .map_err(|e| control_error(v.src, e))?;
+            ControllerSpec::PaperAsta { gains, safeguards }
+        }
+        RawController::SmcSign { k, k_lin } => first_order(v, m, k, k_lin, Switching::Sign)?,
+        RawController::SmcSat { k, phi, k_lin } => {
+            let phi = v.finite(&key("phi"), phi)?;
+            first_order(v, m, k, k_lin, Switching::Saturation { phi })?
+        }
+        RawController::SmcTanh { k, phi, k_lin } => {
+            let phi = v.finite(&key("phi"), phi)?;
+            first_order(v, m, k, k_lin, Switching::Tanh { phi })?
+        }
+        RawController::Sta { k1, k2, lipschitz } => {
+            let gains = SuperTwistingGains {
+                k1: v.finite(&key("k1"), k1)?,
+                k2: v.finite(&key("k2"), k2)?,
+            };
+            SuperTwisting::<f64>::new(m, gains).map_err(|e| control_error(v.src, e))?;
+            ControllerSpec::Sta {
+                gains,
+                lipschitz: match lipschitz {
+                    Some(l) => Some(v.nonneg(&key("lipschitz"), l)?),
+                    None => None,
+                },
             }
         }
-        RawController::SmcSign { k, k_lin } => ControllerSpec::FirstOrder {
-            law: "smc-sign",
-            k: v.positive(&key("k"), k)?,
-            phi: 1.0,
-            k_lin: v.opt_nonneg(&key("k_lin"), k_lin, 0.0)?,
-        },
-        RawController::SmcSat { k, phi, k_lin } => ControllerSpec::FirstOrder {
-            law: "smc-sat",
-            k: v.positive(&key("k"), k)?,
-            phi: v.positive(&key("phi"), phi)?,
-            k_lin: v.opt_nonneg(&key("k_lin"), k_lin, 0.0)?,
-        },
-        RawController::SmcTanh { k, phi, k_lin } => ControllerSpec::FirstOrder {
-            law: "smc-tanh",
-            k: v.positive(&key("k"), k)?,
-            phi: v.positive(&key("phi"), phi)?,
-            k_lin: v.opt_nonneg(&key("k_lin"), k_lin, 0.0)?,
-        },
-        RawController::Sta { k1, k2, lipschitz } => ControllerSpec::Sta {
-            k1: v.positive(&key("k1"), k1)?,
-            k2: v.positive(&key("k2"), k2)?,
-            lipschitz: match lipschitz {
-                Some(l) => Some(v.nonneg(&key("lipschitz"), l)?),
-                None => None,
-            },
-        },
-        RawController::Msta { k1, k2, k3 } => ControllerSpec::Msta {
-            k1: v.positive(&key("k1"), k1)?,
-            k2: v.positive(&key("k2"), k2)?,
-            k3: v.positive(&key("k3"), k3)?,
-        },
+        RawController::Msta { k1, k2, k3 } => {
+            let gains = UnitVectorStaGains {
+                k1: v.finite(&key("k1"), k1)?,
+                k2: v.finite(&key("k2"), k2)?,
+                k3: v.finite(&key("k3"), k3)?,
+            };
+            UnitVectorSta::<f64>::new(m, gains).map_err(|e| control_error(v.src, e))?;
+            ControllerSpec::Msta(gains)
+        }
         RawController::TsmcLmi {
             decay,
             riccati_q,
@@ -215,24 +245,18 @@ pub(super) fn controller(
             epsilon,
             lambda,
         } => {
-            let alpha0 = v.positive(&key("alpha0"), alpha0)?;
-            let alpha_min = v.positive(&key("alpha_min"), alpha_min)?;
-            if alpha_min > alpha0 {
-                return Err(v.src.invalid(
-                    key("alpha0"),
-                    format!("must be >= alpha_min = {alpha_min}, got {alpha0}"),
-                ));
-            }
-            ControllerSpec::ShtesselAsta {
-                alpha0,
-                omega1: v.positive(&key("omega1"), omega1)?,
-                gamma1: v.positive(&key("gamma1"), gamma1)?,
-                mu: v.positive(&key("mu"), mu)?,
-                alpha_min,
-                eta: v.positive(&key("eta"), eta)?,
-                epsilon: v.positive(&key("epsilon"), epsilon)?,
-                lambda: v.positive(&key("lambda"), lambda)?,
-            }
+            let p = AdaptiveStaParams {
+                omega1: v.finite(&key("omega1"), omega1)?,
+                gamma1: v.finite(&key("gamma1"), gamma1)?,
+                mu: v.finite(&key("mu"), mu)?,
+                alpha_min: v.finite(&key("alpha_min"), alpha_min)?,
+                eta: v.finite(&key("eta"), eta)?,
+                epsilon: v.finite(&key("epsilon"), epsilon)?,
+                lambda: v.finite(&key("lambda"), lambda)?,
+                alpha0: v.finite(&key("alpha0"), alpha0)?,
+            };
+            AdaptiveSuperTwisting::<f64>::new(m, p).map_err(|e| control_error(v.src, e))?;
+            ControllerSpec::ShtesselAsta(p)
         }
     };
     Ok(controller)
@@ -244,11 +268,11 @@ fn switching_spec(
     key: &str,
     switching: Option<&str>,
     phi: Option<f64>,
-) -> Result<SwitchingSpec, ScenarioError> {
+) -> Result<Switching, ScenarioError> {
     let phi_key = key.replace("switching", "phi");
     match v.choice(key, switching.unwrap_or("sign"), &["sign", "sat"])? {
         "sat" => match phi {
-            Some(phi) => Ok(SwitchingSpec::Sat {
+            Some(phi) => Ok(Switching::Saturation {
                 phi: v.positive(&phi_key, phi)?,
             }),
             None => Err(v.src.invalid(
@@ -262,7 +286,7 @@ fn switching_spec(
                     .src
                     .invalid(&phi_key, "only used with switching = \"sat\""));
             }
-            Ok(SwitchingSpec::Sign)
+            Ok(Switching::Sign)
         }
     }
 }

@@ -13,6 +13,7 @@ mod sweep;
 use crate::raw::{RawMatrix, RawScenario};
 use crate::spec::{Mat, Scenario, ScenarioError, Source};
 
+pub(crate) use controller::control_error;
 pub(crate) use sweep::validate_spec;
 
 struct V<'a> {

@@ -1,6 +1,8 @@
 //! `[actuator]`, `[simulation]` and `[integrator]`.
 
 use super::V;
+use smc_integrate::DpOptions;
+
 use crate::raw::{RawActuator, RawIntegrator, RawSimulation};
 use crate::spec::{
     ActuatorSpec, IntegratorSpec, Mode, ScenarioError, SimulationSpec, DEFAULT_DIVERGENCE_BOUND,
@@ -149,14 +151,14 @@ pub(super) fn integrator(
             if max_steps == 0 {
                 return Err(v.src.invalid("integrator.max_steps", "must be >= 1, got 0"));
             }
-            IntegratorSpec::Dopri5 {
+            IntegratorSpec::Dopri5(DpOptions {
                 rtol: v.opt_positive("integrator.rtol", rtol, 1e-6)?,
                 atol: v.opt_positive("integrator.atol", atol, 1e-9)?,
-                h0,
+                h_init: h0.unwrap_or(0.0),
                 h_min,
                 h_max,
                 max_steps,
-            }
+            })
         }
     };
     Ok(integrator)
