@@ -12,7 +12,7 @@ use smc_scenario::sweep::draw::{draw, plant_params, run_seed};
 use smc_scenario::sweep::summary::{quantile, Z95};
 use smc_scenario::sweep::table::{Columns, RunRow};
 use smc_scenario::sweep::wilson;
-use smc_scenario::sweep::wrap::{hashed_normal, FrequencyScaledPlant};
+use smc_scenario::sweep::wrap::hashed_normal;
 use smc_scenario::{self as scenario, Scenario};
 
 /// The paper's Duffing example, shortened (1 s, h = 1e-3) so a sweep of a dozen runs is quick.
@@ -424,30 +424,37 @@ fn hashed_noise_is_standard_normal() {
     assert_eq!(hashed_normal(1, 2, 3), hashed_normal(1, 2, 3));
 }
 
+/// The sweep's frequency scale acts on the disturbance only (`smc_plant::TimeScaled`, composed
+/// by the builder): k = 1 is the plain plant bit for bit, k = 2 moves only d's time argument.
 #[test]
 fn frequency_scaled_plant_is_the_plant_at_k_1_and_shifts_only_d() {
+    use smc_scenario::build::{build_plant, build_plant_with, PlantOptions};
     let sc = load(&duffing(""));
-    let mut bare_sc = sc.clone();
-    bare_sc.uncertainty = smc_scenario::spec::UncertaintySpec::None;
-    let build = |s: &Scenario| smc_scenario::build::build_plant(s).unwrap();
+    let scaled = |k: f64| {
+        build_plant_with(
+            &sc,
+            PlantOptions {
+                frequency_scale: Some(k),
+            },
+        )
+        .unwrap()
+    };
     let (z, u, s) = ([0.7, -1.3], [2.0], [0.4]);
     let input = PlantInput { u: &u, s: &s };
     for t in [0.0, 0.3, 1.7] {
         let mut f_d = [0.0; 2];
-        build(&sc).rhs(t, &z, input, &mut f_d);
-        let mut one = FrequencyScaledPlant::new(build(&sc), build(&bare_sc), 1.0);
+        build_plant(&sc).unwrap().rhs(t, &z, input, &mut f_d);
         let mut f1 = [0.0; 2];
-        one.rhs(t, &z, input, &mut f1);
-        assert!((f1[0] - f_d[0]).abs() < 1e-12 && (f1[1] - f_d[1]).abs() < 1e-12);
+        scaled(1.0).rhs(t, &z, input, &mut f1);
+        assert_eq!(f1, f_d);
         // k = 2: the nominal part at t, the uncertainty at 2t. Duffing's d (eq. 40) is
         // 0.5 cos(5πt) + 0.2 sin z1 + 2 z1 z2 + 0.1 u: only the cosine term moves.
-        let mut two = FrequencyScaledPlant::new(build(&sc), build(&bare_sc), 2.0);
         let mut f2 = [0.0; 2];
-        two.rhs(t, &z, input, &mut f2);
+        scaled(2.0).rhs(t, &z, input, &mut f2);
         let pi5 = 5.0 * std::f64::consts::PI;
         let expect = f_d[1] + 0.5 * ((pi5 * 2.0 * t).cos() - (pi5 * t).cos());
-        assert!((f2[0] - f_d[0]).abs() < 1e-12);
-        assert!((f2[1] - expect).abs() < 1e-9, "{} vs {expect}", f2[1]);
+        assert_eq!(f2[0], f_d[0]);
+        assert!((f2[1] - expect).abs() < 1e-12, "{} vs {expect}", f2[1]);
     }
 }
 

@@ -203,26 +203,27 @@ fn theorem1_section(
         SYMMETRY_TOL,
     )
     .map_err(surf_err)?;
-    s.cond(
-        r.chi > 0.0,
-        format!("(12) λ_max(E + Eᵀ) = −χ < 0: χ = {:.6}", r.chi),
-    );
-    s.cond(
-        r.eta > 0.0,
-        format!("(13) λ_min(A12 Λ) = η > 0: η = {:.6}", r.eta),
-    );
-    s.cond(
-        r.theta > 0.0,
-        format!("(13) λ_min(A12 Γ) = θ > 0: θ = {:.6}", r.theta),
-    );
+    // The verdict is the library's: the conditions its proof uses (α, χ, η, θ). The symmetry
+    // the paper also asks of E, A12Λ, A12Γ is reported, not required: (20) only uses the
+    // quadratic forms, i.e. the symmetric parts (smc_surface::theorem1).
+    for c in &r.conditions {
+        let text = match c.equation {
+            "(9)" => format!("(9) 0 < α < 1: α = {}", c.value),
+            "(12)" => format!("(12) λ_max(E + Eᵀ) = −χ < 0: χ = {:.6}", c.value),
+            _ if c.statement.starts_with("eta") => {
+                format!("(13) λ_min(A12 Λ) = η > 0: η = {:.6}", c.value)
+            }
+            _ => format!("(13) λ_min(A12 Γ) = θ > 0: θ = {:.6}", c.value),
+        };
+        s.cond(c.pass, text);
+    }
     for c in &r.symmetry {
-        s.cond(
-            c.symmetric,
-            format!(
-                "{} symmetric (the paper's requirement): ‖X − Xᵀ‖_F/‖X‖_F = {:.3e} ≤ {SYMMETRY_TOL:e}",
-                c.name, c.asymmetry
-            ),
-        );
+        s.info(format!(
+            "    {} {} (‖X − Xᵀ‖_F/‖X‖_F = {:.3e}; the paper asks for symmetry, the proof uses only the symmetric part)",
+            c.name,
+            if c.symmetric { "symmetric" } else { "not symmetric" },
+            c.asymmetry
+        ));
     }
     let z1_0 = &sc.simulation.initial_state[..p];
     let z1_0_norm = smc_core::norm(z1_0);

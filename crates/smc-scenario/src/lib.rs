@@ -83,3 +83,19 @@ pub fn override_t_final(sc: &mut Scenario, t: f64) -> Result<(), ScenarioError> 
     }
     Ok(())
 }
+
+/// An error and its sources in one line, `"outer: inner: …"` (each cause once: a message that
+/// already ends with its source's text is not repeated).
+pub fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut out = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let text = c.to_string();
+        if !out.ends_with(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+        cur = c.source();
+    }
+    out
+}

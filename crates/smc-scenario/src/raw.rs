@@ -81,6 +81,14 @@ pub enum RawPlant {
         /// d (default 0.05).
         d: Option<f64>,
     },
+    /// A plant the caller supplies in Rust (`smc_scenario::build::build_with_plant`): the file
+    /// gives only its dimensions.
+    External {
+        /// Number of states n.
+        n: usize,
+        /// Number of inputs m (1 ≤ m < n).
+        m: usize,
+    },
     /// A linear regular-form plant `ż = A z + B (f(z,t) + u + d)` given by matrices.
     Linear {
         /// A, n×n, as rows.

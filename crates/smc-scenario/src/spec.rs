@@ -211,6 +211,13 @@ pub enum PlantSpec {
     Chen(chen::ChenParams),
     /// Rössler's hyperchaotic system (n = 4, m = 2), `smc_plant::systems::hyper_rossler`.
     HyperRossler(hyper_rossler::HyperRosslerParams),
+    /// A plant the caller supplies in Rust (`build::build_with_plant`); the file gives n, m.
+    External {
+        /// n.
+        n: usize,
+        /// m.
+        m: usize,
+    },
     /// ż = A z + B (f(z,t) + u + d).
     Linear {
         /// A, n×n.
@@ -237,6 +244,7 @@ impl PlantSpec {
             Self::Duffing { .. } => (2, 1),
             Self::Lorenz { .. } | Self::Chen { .. } => (3, 2),
             Self::HyperRossler { .. } => (4, 2),
+            Self::External { n, m } => (*n, *m),
             Self::Linear { a, b, .. } => (a.rows, b.cols),
         }
     }
@@ -247,6 +255,7 @@ impl PlantSpec {
             Self::Lorenz { .. } => "lorenz",
             Self::Chen { .. } => "chen",
             Self::HyperRossler { .. } => "hyper-rossler",
+            Self::External { .. } => "external",
             Self::Linear { .. } => "linear",
         }
     }
@@ -258,7 +267,7 @@ impl PlantSpec {
             Self::Lorenz(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
             Self::Chen(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
             Self::HyperRossler(p) => vec![("a", p.a), ("b", p.b), ("c", p.c), ("d", p.d)],
-            Self::Linear { .. } => Vec::new(),
+            Self::External { .. } | Self::Linear { .. } => Vec::new(),
         }
     }
     /// Mutable references to the parameters of [`PlantSpec::named_params`], same order.
@@ -268,7 +277,7 @@ impl PlantSpec {
             Self::Lorenz(p) => vec![&mut p.a, &mut p.b, &mut p.c],
             Self::Chen(p) => vec![&mut p.a, &mut p.b, &mut p.c],
             Self::HyperRossler(p) => vec![&mut p.a, &mut p.b, &mut p.c, &mut p.d],
-            Self::Linear { .. } => Vec::new(),
+            Self::External { .. } | Self::Linear { .. } => Vec::new(),
         }
     }
 }

@@ -46,6 +46,8 @@ fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
 pub fn check_assumptions(sc: &Scenario) -> Result<(), ScenarioError> {
     match &sc.plant {
         PlantSpec::Linear { a, b, .. } => linear_pair(&sc.source, a, b),
+        // The caller's model is checked when the controller is built around it.
+        PlantSpec::External { .. } => Ok(()),
         _ => named_system(sc),
     }
 }

@@ -77,6 +77,15 @@ fn plant_err(sc: &Scenario, e: PlantError) -> ScenarioError {
     sc.source.rejected(key, e)
 }
 
+/// The error for a part that needs the plant when the file says `system = "external"`.
+fn external(sc: &Scenario) -> ScenarioError {
+    sc.source.invalid(
+        "plant.system",
+        "system = \"external\": the plant and its model are supplied by the caller \
+         (smc_scenario::build::build_with_plant); they cannot be built from the file",
+    )
+}
+
 /// The plant's (A*, B*) in regular form (eq. 5–7), as nalgebra matrices, read from the model
 /// that `smc_plant` builds (the named systems' matrices are owned there).
 pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError> {
@@ -95,6 +104,7 @@ pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError
         (a, DMatrix::from_column_slice(n, m, &b))
     }
     let r = match &sc.plant {
+        PlantSpec::External { .. } => return Err(external(sc)),
         PlantSpec::Duffing(p) => p.model().map(|x| of(&x)),
         PlantSpec::Lorenz(p) => p.model().map(|x| of(&x)),
         PlantSpec::Chen(p) => p.model().map(|x| of(&x)),
@@ -145,6 +155,7 @@ pub fn build_plant_with(
     };
     let none = NoDisturbance { m: sc.m };
     let r = match (&sc.plant, k) {
+        (PlantSpec::External { .. }, _) => return Err(external(sc)),
         (PlantSpec::Duffing(p), Some(k)) => {
             let d = duffing::DuffingUncertaintyParams::default();
             let d = duffing::DuffingUncertaintyParams {
@@ -214,6 +225,7 @@ fn matrix_model<F: smc_plant::Nonlinearity<f64>>(
 pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, ScenarioError> {
     let m = sc.m;
     let r: Result<Box<dyn NominalModel<f64>>, PlantError> = match &sc.plant {
+        PlantSpec::External { .. } => return Err(external(sc)),
         PlantSpec::Duffing(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Lorenz(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Chen(p) => p.model().map(|x| Box::new(x) as _),
@@ -368,8 +380,15 @@ pub fn build_law(sc: &Scenario) -> Result<Box<dyn ReachingLaw<f64>>, ScenarioErr
 
 /// The equivalent-control controller (eq. 26) of the scenario.
 pub fn build_smc(sc: &Scenario) -> Result<DynSmc, ScenarioError> {
+    build_smc_on(sc, build_model(sc)?)
+}
+
+/// [`build_smc`] on a given nominal model (the scenario's surface, law and actuator).
+pub fn build_smc_on(
+    sc: &Scenario,
+    model: Box<dyn NominalModel<f64>>,
+) -> Result<DynSmc, ScenarioError> {
     let surface = build_surface(sc)?;
-    let model = build_model(sc)?;
     let law = build_law(sc)?;
     let mut options = ControllerOptions::default();
     if let Some(a) = &sc.actuator {
@@ -399,7 +418,7 @@ fn compare_err(sc: &Scenario, e: CompareError) -> ScenarioError {
             MatrixKey::GB => "controller.g".into(),
             // Q B* = B2 for Q = [Υ I] (eq. 10), and BᵀB is B's Gram matrix: both are B's.
             MatrixKey::QB | MatrixKey::Btb | MatrixKey::BStar => b2_key(sc).into(),
-            MatrixKey::LB => "controller.observer_gain".into(),
+            MatrixKey::LB => observer_key(sc).into(),
             _ => "controller".into(),
         },
         CompareError::DimensionMismatch { what, .. } if what.starts_with("output") => {
@@ -512,51 +531,32 @@ pub fn ndo_params(sc: &Scenario, b_star: &DMatrix<f64>) -> Result<SmcNdoParams, 
     })
 }
 
-/// Iteration budget of [`max_real_eigenvalue`]: the library's bounded Schur iteration
-/// ([`smc_linalg::EIGEN_MAX_SWEEPS`]), far above what a converging QR iteration needs.
-pub const SCHUR_MAX_ITER: usize = smc_linalg::EIGEN_MAX_SWEEPS;
-
-/// The largest real part of the eigenvalues of `m` ([`smc_linalg::spectral_abscissa`]), or None
-/// when it cannot be computed (the bounded Schur iteration does not converge within
-/// [`SCHUR_MAX_ITER`] sweeps).
-///
-/// The fuzz generator of `tests/fuzz_scenarios.rs` found an n = 4, m = 3 plant whose
-/// −L B* = −ℓ(BᵀB)⁻¹BᵀB, numerically ℓ I plus rounding, makes the unbounded iteration hang.
-pub fn max_real_eigenvalue(m: &DMatrix<f64>) -> Option<f64> {
-    smc_linalg::spectral_abscissa(m).ok()
+/// The key of a problem with SMC-NDO's observer gain L: `controller.observer_gain` when the
+/// file gives L, else B's key (L is derived from B).
+fn observer_key(sc: &Scenario) -> &'static str {
+    match &sc.controller {
+        ControllerSpec::SmcNdo {
+            observer: Err(_), ..
+        } => "controller.observer_gain",
+        _ => b2_key(sc),
+    }
 }
 
-/// The error for a matrix whose eigenvalues could not be computed (see [`max_real_eigenvalue`]).
-fn no_eigenvalues(sc: &Scenario, key: &str, what: &str, m: &DMatrix<f64>) -> ScenarioError {
-    sc.source.invalid(
-        key,
-        format!(
-            "the eigenvalues of {what} ({}×{}) did not converge in {SCHUR_MAX_ITER} QR sweeps; \
-             the matrix is numerically too close to a degenerate case (e.g. L B* = ℓ I plus \
-             rounding): perturb B or give observer_gain",
-            m.nrows(),
-            m.ncols()
-        ),
-    )
-}
-
-/// `max Re λ(−L B*)` of an SMC-NDO design, as a bad-input error when it cannot be computed:
-/// reported at `controller.observer_gain` when the file gives L, else at B's key (L is
-/// derived from B).
+/// `max Re λ(−L B*)` of an SMC-NDO design ([`smc_linalg::spectral_abscissa`]), as a bad-input
+/// error at [`observer_key`] when the bounded eigenvalue iteration does not converge.
 pub fn ndo_observer_abscissa(
     sc: &Scenario,
     params: &SmcNdoParams,
     b_star: &DMatrix<f64>,
 ) -> Result<f64, ScenarioError> {
     let neg_lb = -(&params.observer_gain * b_star);
-    max_real_eigenvalue(&neg_lb).ok_or_else(|| {
-        let key = match &sc.controller {
-            ControllerSpec::SmcNdo {
-                observer: Err(_), ..
-            } => "controller.observer_gain",
-            _ => b2_key(sc),
-        };
-        no_eigenvalues(sc, key, "−L B*", &neg_lb)
+    smc_linalg::spectral_abscissa(&neg_lb).map_err(|e| {
+        sc.source.rejected_at(
+            &[observer_key(sc)],
+            e,
+            " (−L B* is numerically too close to a degenerate case, e.g. L B* = ℓ I plus \
+             rounding: perturb B or give observer_gain)",
+        )
     })
 }
 
@@ -602,8 +602,8 @@ pub fn build_controller(sc: &Scenario) -> Result<BuiltController, ScenarioError>
         }
         _ => {
             let params = ndo_params(sc, &b)?;
-            // SmcNdo::new checks −L B* Hurwitz with nalgebra's unbounded eigenvalue iteration;
-            // make sure it terminates first.
+            // A non-converging eigenvalue iteration is reported as such (SmcNdo::new would only
+            // see a NaN abscissa and call −L B* not Hurwitz).
             ndo_observer_abscissa(sc, &params, &b)?;
             let (qn, qc) = norm_and_condition(&(&params.surface * &b));
             let c = SmcNdo::new(model, params).map_err(|e| compare_err(sc, e))?;
@@ -619,6 +619,55 @@ pub fn build(sc: &Scenario) -> Result<Built, ScenarioError> {
     Ok(Built {
         plant,
         controller,
+        qb_norm,
+        qb_condition,
+    })
+}
+
+/// The seam for parts written in Rust: the scenario's surface, reaching law and actuator
+/// (and, through [`crate::run`], its integrator and horizon) around a nominal `model` and a
+/// truth `plant` the caller supplies. Typically the file says `system = "external"` with the
+/// dimensions `n`, `m`; with a named or matrix plant in the file, the caller's parts replace
+/// it. Both must have the scenario's n and m. The controller checks the model as for a built
+/// one (regular form of `B*`, conditioning of `QB*`). The comparison laws (`tsmc-lmi`,
+/// `smc-ndo`) need the plant's matrices and are refused.
+pub fn build_with_plant(
+    sc: &Scenario,
+    model: Box<dyn NominalModel<f64>>,
+    plant: Box<dyn Plant<f64>>,
+) -> Result<Built, ScenarioError> {
+    for (what, n, m) in [
+        ("model", model.state_dim(), model.input_dim()),
+        ("plant", plant.state_dim(), plant.input_dim()),
+    ] {
+        if (n, m) != (sc.n, sc.m) {
+            return Err(sc.source.invalid(
+                "plant",
+                format!(
+                    "the caller's {what} has n = {n}, m = {m}; the scenario has n = {}, m = {}",
+                    sc.n, sc.m
+                ),
+            ));
+        }
+    }
+    if matches!(
+        sc.controller,
+        ControllerSpec::TsmcLmi { .. } | ControllerSpec::SmcNdo { .. }
+    ) {
+        return Err(sc.source.invalid(
+            "controller.law",
+            format!(
+                "law = \"{}\" needs the plant's matrices (A*, B*): not available with a plant \
+                 supplied by the caller",
+                sc.controller.law()
+            ),
+        ));
+    }
+    let smc = build_smc_on(sc, model)?;
+    let (qb_norm, qb_condition) = (smc.qb_norm(), smc.qb_condition());
+    Ok(Built {
+        plant,
+        controller: Box::new(smc),
         qb_norm,
         qb_condition,
     })

@@ -5,11 +5,11 @@ use smc_sim::{Fault, StopReason};
 
 use crate::build;
 use crate::run;
-use crate::spec::{IntegratorSpec, Mode, Scenario, UncertaintySpec};
+use crate::spec::{IntegratorSpec, Mode, Scenario};
 
 use super::draw::{apply, draw, Draw};
 use super::table::{drawn_values, Columns, RunRow};
-use super::wrap::{FrequencyScaledPlant, NoisyController};
+use super::wrap::NoisyController;
 use crate::spec::SweepSpec;
 
 /// The failure class of a fault (the part of `reason` before the colon).
@@ -40,13 +40,10 @@ pub fn build_parts(nominal: &Scenario, truth: &Scenario, d: &Draw) -> Result<Par
     let controller = build::build(nominal)
         .map_err(|e| format!("build: {e}"))?
         .controller;
-    let mut plant = build::build_plant(truth).map_err(|e| format!("build: {e}"))?;
-    if let Some(k) = d.frequency_scale {
-        let mut bare = truth.clone();
-        bare.uncertainty = UncertaintySpec::None;
-        let without = build::build_plant(&bare).map_err(|e| format!("build: {e}"))?;
-        plant = Box::new(FrequencyScaledPlant::new(plant, without, k));
-    }
+    let options = build::PlantOptions {
+        frequency_scale: d.frequency_scale,
+    };
+    let plant = build::build_plant_with(truth, options).map_err(|e| format!("build: {e}"))?;
     let controller: Box<dyn Controller<f64>> = if d.noise_std > 0.0 {
         Box::new(NoisyController::new(
             controller,
@@ -84,7 +81,7 @@ pub fn run_one(sc: &Scenario, spec: &SweepSpec, cols: &Columns, master: u64, ind
     let out = match run::simulate(&truth, plant, controller, &opts, &mut |_| {}) {
         Ok(o) => o,
         Err(e) => {
-            row.reason = format!("setup: {e}");
+            row.reason = format!("setup: {}", crate::error_chain(&e));
             return row;
         }
     };

@@ -1,7 +1,8 @@
 //! Wrappers that add a sweep's random effects to built parts without touching them:
-//! measurement noise on the controller's input and a time-scaled disturbance in the plant.
+//! measurement noise on the controller's input. (The time-scaled disturbance is composed into
+//! the plant by the builder: `smc_plant::TimeScaled` through `build::PlantOptions`.)
 
-use smc_core::{ControlOutput, Controller, Plant, PlantInput, StateLabel};
+use smc_core::{ControlOutput, Controller, StateLabel};
 
 use super::draw::splitmix64;
 
@@ -80,53 +81,5 @@ impl<C: Controller<f64>> Controller<f64> for NoisyController<C> {
     }
     fn memory_label(&self, i: usize) -> StateLabel {
         self.inner.memory_label(i)
-    }
-}
-
-/// The truth plant with its uncertainty's time argument scaled by `k`:
-/// `F(t) = F₀(t) + [F_d(k t) − F₀(k t)]`, with `F_d` the plant with d and `F₀` the same plant
-/// without d. Exact for any plant whose uncertainty enters additively (eq. 5:
-/// `ż = A*z + B*(f + u + d)`): the bracket is `B* d(k t, z, u, s)`.
-pub struct FrequencyScaledPlant<P, Q> {
-    /// The plant with the uncertainty.
-    pub with_d: P,
-    /// The same plant without it.
-    pub without_d: Q,
-    /// The factor on time inside d.
-    pub k: f64,
-    buf: Vec<f64>,
-}
-
-impl<P: Plant<f64>, Q: Plant<f64>> FrequencyScaledPlant<P, Q> {
-    /// Combines the two plants.
-    pub fn new(with_d: P, without_d: Q, k: f64) -> Self {
-        let n = with_d.state_dim();
-        Self {
-            with_d,
-            without_d,
-            k,
-            buf: vec![0.0; n],
-        }
-    }
-}
-
-impl<P: Plant<f64>, Q: Plant<f64>> Plant<f64> for FrequencyScaledPlant<P, Q> {
-    fn state_dim(&self) -> usize {
-        self.with_d.state_dim()
-    }
-    fn input_dim(&self) -> usize {
-        self.with_d.input_dim()
-    }
-    fn rhs(&mut self, t: f64, z: &[f64], input: PlantInput<'_, f64>, dz: &mut [f64]) {
-        let tk = self.k * t;
-        self.with_d.rhs(tk, z, input, dz);
-        self.without_d.rhs(tk, z, input, &mut self.buf);
-        for (d, b) in dz.iter_mut().zip(&self.buf) {
-            *d -= b;
-        }
-        self.without_d.rhs(t, z, input, &mut self.buf);
-        for (d, b) in dz.iter_mut().zip(&self.buf) {
-            *d += b;
-        }
     }
 }

@@ -6,6 +6,10 @@ use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
 
 use crate::spec::{Nonlinearity, PlantSpec, ScenarioError, UncertaintySpec};
 
+/// Largest state dimension of `system = "external"` (beyond it the controller's design-time
+/// matrices would not fit in memory anyway).
+pub const MAX_EXTERNAL_STATES: usize = 10_000;
+
 /// `[plant]`: the named system's parameters (defaults: the published values) or (A, B).
 pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError> {
     let plant = match raw {
@@ -46,6 +50,20 @@ pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError
                 d: v.opt_finite("plant.d", d, p.d)?,
                 ..p
             })
+        }
+        RawPlant::External { n, m } => {
+            if n > MAX_EXTERNAL_STATES {
+                return Err(v.src.invalid(
+                    "plant.n",
+                    format!("must be <= {MAX_EXTERNAL_STATES}, got {n}"),
+                ));
+            }
+            if m == 0 || m >= n {
+                return Err(v
+                    .src
+                    .invalid("plant.m", format!("need 1 <= m < n = {n} inputs, got {m}")));
+            }
+            PlantSpec::External { n, m }
         }
         RawPlant::Linear { a, b, nonlinearity } => {
             let am = v.matrix("plant.a", &a, None, None)?;
@@ -116,10 +134,10 @@ pub(super) fn uncertainty(
                             "\"paper\" uncertainty exists only for the paper's systems (duffing, lorenz); use \"builtin\" for chen and hyper-rossler",
                         ));
                     }
-                    if matches!(plant, PlantSpec::Linear { .. }) {
+                    if matches!(plant, PlantSpec::Linear { .. } | PlantSpec::External { .. }) {
                         return Err(v.src.invalid(
                             "uncertainty.kind",
-                            "a plant given by matrices has no built-in uncertainty (use \"none\")",
+                            "a plant given by matrices or supplied by the caller has no built-in uncertainty (use \"none\")",
                         ));
                     }
                     UncertaintySpec::Paper { scale }
