@@ -161,7 +161,7 @@ impl DpOptions {
 /// at `err = 0.9^(1/(0.2 − 1.75β))`: 0.59 for β = 0, 0.45 for β = 0.04, 0.17 for β = 0.08.
 /// For a smooth problem (`err ∝ h⁵`) the difference is a few per cent of the step, but on a
 /// sliding-mode loop the error estimate of a step across the switching scales like `h^(1/2)`,
-/// so the lower target costs about `(0.59/0.45)^2` times the steps (β = 0 also reproduces
+/// so the lower target costs about `(0.59/0.45)^2` times the steps (β = 0 is also
 /// SciPy's RK45 controller, which makes comparisons with it direct); rejected steps retry with
 /// `h · max(0.2, 0.9 · err^(−1/5))`. A trial step with a non-finite error is rejected and
 /// shrunk by 0.2; if that drives `h` below `h_min`, [`IntegrateError::NonFinite`] is returned

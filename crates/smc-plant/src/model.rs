@@ -325,11 +325,10 @@ where
             }
         }
         // Fixed sizes, and runtime sizes n ≤ 4 through copies with a compile-time n: row by row
-        // in registers (unrolled, no bounds checks; profiled: the column-wise loop below was the
-        // largest part of a `Dyn` Lorenz controller step, 42 → 30 ns). Larger runtime sizes:
-        // column by column over the contiguous column-major storage, which vectorises (row by
-        // row measured 23 % slower at n = 12). Both: `out_i += a_ij z_j` for j = 0, 1, … in
-        // order, so every path gives the same bits.
+        // in registers (unrolled, no bounds checks; the column-wise loop below dominated a `Dyn`
+        // Lorenz controller step in profiles). Larger runtime sizes: column by column over the
+        // contiguous column-major storage, which vectorises (row by row is slower there). Both:
+        // `out_i += a_ij z_j` for j = 0, 1, … in order, so every path gives the same bits.
         match (N::try_to_usize(), n) {
             (Some(_), _) => self.add_a_z(n, k, z, out),
             (None, 2) => self.add_a_z(2, k, z, out),
