@@ -14,6 +14,9 @@ fn system() -> impl OdeSystem {
     })
 }
 
+/// A trajectory and the stepper's statistics.
+type Run = (Vec<(u64, [u64; 2])>, smc_integrate::Stats);
+
 /// States (as bits) and times after every step from t = 0 to t = 5.
 fn trajectory<St: Stepper>(st: &mut St) -> Vec<(u64, [u64; 2])> {
     let mut sys = system();
@@ -37,10 +40,7 @@ fn dp_options() -> DpOptions {
 
 #[test]
 fn bit_identical_to_the_concrete_steppers() {
-    let cases: Vec<(
-        StepperConfig,
-        Box<dyn Fn() -> (Vec<(u64, [u64; 2])>, smc_integrate::Stats)>,
-    )> = vec![
+    let cases: Vec<(StepperConfig, Box<dyn Fn() -> Run>)> = vec![
         (
             StepperConfig::Euler { h: 1e-3 },
             Box::new(|| {

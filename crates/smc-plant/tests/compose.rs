@@ -11,8 +11,11 @@ fn rhs<P: Plant<f64>>(p: &mut P, t: f64, z: &[f64], u: &[f64], s: &[f64]) -> Vec
     dz.iter().map(|v| v.to_bits()).collect()
 }
 
-/// Points (t, z, u, s) of the Lorenz loop (n = 3, m = 2).
-fn lorenz_points() -> Vec<(f64, [f64; 3], [f64; 2], [f64; 2])> {
+/// A point (t, z, u, s) of the Lorenz loop (n = 3, m = 2).
+type Point = (f64, [f64; 3], [f64; 2], [f64; 2]);
+
+/// Points of the Lorenz loop.
+fn lorenz_points() -> Vec<Point> {
     (0..25)
         .map(|i| {
             let x = i as f64;
