@@ -195,7 +195,11 @@ where
         let scale = check_finite("B*", bbuf.as_slice(), n)?;
         check_regular_form(&bbuf, n, m, scale, options.regular_form_tol)?;
         let qb: OMatrix<T, M, M> = &qbuf * &bbuf;
-        let (qb_inv, smax, condition) = invert_conditioned(&qb, options.max_condition)?;
+        let Inverted {
+            inv: qb_inv,
+            norm: smax,
+            condition,
+        } = invert_conditioned(&qb, options.max_condition)?;
 
         let saturation = match options.saturation {
             Some(sat) => Some((
@@ -313,12 +317,22 @@ where
     Ok(())
 }
 
+/// `(QB*)⁻¹` with `‖QB*‖₂` and `cond₂(QB*)`.
+struct Inverted<T: Real, M: Dim>
+where
+    DefaultAllocator: Allocator<M, M>,
+{
+    inv: OMatrix<T, M, M>,
+    norm: T,
+    condition: f64,
+}
+
 /// `((QB*)⁻¹, ‖QB*‖₂, cond₂(QB*))`, or [`ControlError::IllConditioned`] when the condition
 /// number exceeds `max_condition` (or the inverse is not finite).
 fn invert_conditioned<T: Real, M>(
     qb: &OMatrix<T, M, M>,
     max_condition: f64,
-) -> Result<(OMatrix<T, M, M>, T, f64), ControlError>
+) -> Result<Inverted<T, M>, ControlError>
 where
     M: Dim + DimMin<M, Output = M> + DimSub<U1>,
     DefaultAllocator: Allocator<M> + Allocator<M, M> + Allocator<DimDiff<M, U1>>,
@@ -351,7 +365,11 @@ where
         return Err(ill);
     }
     match qb.clone().try_inverse() {
-        Some(inv) if inv.iter().all(|x| x.is_finite()) => Ok((inv, smax, condition)),
+        Some(inv) if inv.iter().all(|x| x.is_finite()) => Ok(Inverted {
+            inv,
+            norm: smax,
+            condition,
+        }),
         _ => Err(ill),
     }
 }
