@@ -15,6 +15,157 @@ use nalgebra::{Complex, DMatrix, Dim, Matrix, RawStorage};
 /// Default relative PBH tolerance, √ε ≈ 1.49e-8 (see [`controllability`]).
 pub const PBH_DEFAULT_RELATIVE_TOL: f64 = 1.490_116_119_384_765_6e-8;
 
+/// Bound on the balancing exponents: every scale factor lies in [2⁻²⁵⁶, 2²⁵⁶].
+const MAX_SCALE_EXPONENT: i32 = 256;
+
+/// Inputs whose column norm in B is within a factor 2^4 = 16 of ‖A‖_F are not rescaled.
+const INPUT_DEAD_BAND: i32 = 4;
+
+/// Sweep cap of the balancing iteration (it converges in a handful of sweeps).
+const MAX_BALANCE_SWEEPS: usize = 64;
+
+/// The diagonal change of units under which the PBH test of [`controllability`] runs.
+///
+/// With `D = diag(state)` and `S = diag(input)` the tested pair is `(D⁻¹ A D, D⁻¹ B S)`,
+/// i.e. the states `x = D x̃` and inputs `u = S ũ` measured in other units. Every factor is a
+/// power of two, so the scaled pair is exact (no rounding), and it has the same
+/// (un)controllable modes as (A, B).
+///
+/// The factors come from a radix-2 balancing iteration (at most 64 sweeps): each input
+/// column of `D⁻¹ B S` whose norm is more than a factor 16 away from the Frobenius norm of
+/// `D⁻¹ A D` is scaled to it, and each state's
+/// off-diagonal column norm in `D⁻¹ A D` is balanced (Osborne) against its row norm in
+/// `[D⁻¹ A D, D⁻¹ B S]`. Both targets are defined by the scaled pair only, so the balanced
+/// pair is (up to factors of 2) the same whatever diagonal units (A, B) came in, and so is
+/// the verdict. A state whose column of A has no off-diagonal entry keeps factor 1 (its
+/// units then still enter the test). Factors are bounded to [2⁻²⁵⁶, 2²⁵⁶].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairScaling {
+    /// State scale factors d (length n): the test uses `D⁻¹ A D`, `D = diag(d)`.
+    pub state: Vec<f64>,
+    /// Input scale factors s (length m): the test uses `D⁻¹ B S`, `S = diag(s)`.
+    pub input: Vec<f64>,
+}
+
+impl PairScaling {
+    /// Whether every factor is 1 (the pair was tested as given).
+    pub fn is_identity(&self) -> bool {
+        self.state.iter().chain(&self.input).all(|&v| v == 1.0)
+    }
+
+    /// The largest ratio between two factors (1 for no scaling); a large value means the
+    /// given units were far from balanced.
+    pub fn spread(&self) -> f64 {
+        let all = || self.state.iter().chain(&self.input).copied();
+        let hi = all().fold(1.0f64, f64::max);
+        let lo = all().fold(1.0f64, f64::min);
+        hi / lo
+    }
+}
+
+impl fmt::Display for PairScaling {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("2^{}", x.log2() as i32))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        write!(
+            f,
+            "states [{}], inputs [{}]",
+            list(&self.state),
+            list(&self.input)
+        )
+    }
+}
+
+/// Nearest power-of-two exponent of x > 0.
+fn exponent_of(x: f64) -> i32 {
+    x.log2().round() as i32
+}
+
+/// Balances (A, B) by exact power-of-two scalings (see [`PairScaling`]); returns the
+/// scaling and the scaled pair `(D⁻¹ A D, D⁻¹ B S)`.
+pub(crate) fn balance_pair(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+) -> (PairScaling, DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut a_s = a.clone();
+    let mut b_s = b.clone();
+    let mut de = vec![0i32; n];
+    let mut se = vec![0i32; m];
+    let clamp =
+        |total: i32, e: i32| e.clamp(-MAX_SCALE_EXPONENT - total, MAX_SCALE_EXPONENT - total);
+    for _ in 0..MAX_BALANCE_SWEEPS {
+        let mut changed = false;
+        // inputs: each column of B̃ to the size of Ã (so B is neither negligible nor dominant)
+        let target = a_s.norm();
+        let target = if target > 0.0 && target.is_finite() {
+            target
+        } else {
+            1.0
+        };
+        for j in 0..m {
+            let c = b_s.column(j).norm();
+            if c == 0.0 || !c.is_finite() {
+                continue;
+            }
+            let e = exponent_of(target / c);
+            if e.abs() <= INPUT_DEAD_BAND {
+                continue;
+            }
+            let e = clamp(se[j], e);
+            if e != 0 {
+                b_s.column_mut(j).scale_mut(2f64.powi(e));
+                se[j] += e;
+                changed = true;
+            }
+        }
+        // states: Osborne step, column of Ã against the row of [Ã B̃] (diagonal ignored)
+        for i in 0..n {
+            let mut c2 = 0.0;
+            let mut r2 = 0.0;
+            for k in (0..n).filter(|&k| k != i) {
+                c2 += a_s[(k, i)] * a_s[(k, i)];
+                r2 += a_s[(i, k)] * a_s[(i, k)];
+            }
+            for k in 0..m {
+                r2 += b_s[(i, k)] * b_s[(i, k)];
+            }
+            let (c, r) = (c2.sqrt(), r2.sqrt());
+            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+                continue;
+            }
+            // f = 2^e with f² ≈ r / c
+            let e = clamp(de[i], (0.5 * (r / c).log2()).round() as i32);
+            if e == 0 {
+                continue;
+            }
+            let f = 2f64.powi(e);
+            // accept only a clear decrease of c + r
+            if c * f + r / f >= 0.95 * (c + r) {
+                continue;
+            }
+            a_s.column_mut(i).scale_mut(f);
+            a_s.row_mut(i).scale_mut(1.0 / f);
+            b_s.row_mut(i).scale_mut(1.0 / f);
+            de[i] += e;
+            changed = true;
+        }
+        if !changed {
+            break;
+        }
+    }
+    let d: Vec<f64> = de.iter().map(|&e| 2f64.powi(e)).collect();
+    let s: Vec<f64> = se.iter().map(|&e| 2f64.powi(e)).collect();
+    // Rebuild from the inputs so every entry is scaled exactly once (exact: powers of two).
+    let a_s = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
+    let b_s = DMatrix::from_fn(n, m, |i, j| b[(i, j)] * s[j] / d[i]);
+    (PairScaling { state: d, input: s }, a_s, b_s)
+}
+
 /// Validates (A, B): A square n×n (n ≥ 1), B n×m, all finite. Returns (n, m).
 pub(crate) fn check_pair(
     a: &DMatrix<f64>,
@@ -72,6 +223,9 @@ pub struct ControllabilityReport {
     pub kalman: RankReport,
     /// The tolerance setting the report was computed with.
     pub tolerance: Tolerance,
+    /// The exact power-of-two change of units the PBH and Kalman tests ran under (the
+    /// eigenvalues are those of A; σ values are of the scaled PBH matrices).
+    pub scaling: PairScaling,
 }
 
 impl ControllabilityReport {
@@ -149,6 +303,9 @@ impl fmt::Display for ControllabilityReport {
                 }
             )?;
         }
+        if !self.scaling.is_identity() {
+            writeln!(f, "  balancing scaling (powers of two): {}", self.scaling)?;
+        }
         write!(
             f,
             "  Kalman rank {}/{} (σ_min = {}, tol = {}; reference only)",
@@ -195,6 +352,11 @@ pub(crate) fn pbh_mode(
 /// Assumption 1: the PBH test `rank [λI − A, B] = n` for every eigenvalue λ of A
 /// (complex SVD of each n×(n+m) PBH matrix), plus the Kalman rank for reference.
 ///
+/// **Units.** The tests run on the balanced pair `(D⁻¹ A D, D⁻¹ B S)` with the exact
+/// power-of-two factors of [`PairScaling`] (stored in [`ControllabilityReport::scaling`]), so
+/// the verdict does not change when the states or inputs are measured in other units; exactly
+/// uncontrollable modes stay uncontrollable (a diagonal similarity preserves them).
+///
 /// **Tolerance.** [`Tolerance::Auto`] is, per mode, `√ε · σ_max([λI − A, B])` ≈ 1.5e-8·σ_max
 /// (deliberately looser than the plain-rank convention: the computed λ carries an error of
 /// order ε·cond(λ) for a simple and √ε for a defective eigenvalue, and that error alone lifts
@@ -229,6 +391,8 @@ pub(crate) fn controllability_dm(
     tol: Tolerance,
 ) -> Result<ControllabilityReport, LinalgError> {
     let (n, m) = check_pair(a, b)?;
+    let (scaling, a_s, b_s) = balance_pair(a, b);
+    let (a, b) = (&a_s, &b_s);
     let ev = eigenvalues(a)?;
     let modes = ev
         .iter()
@@ -252,6 +416,7 @@ pub(crate) fn controllability_dm(
         modes,
         kalman,
         tolerance: tol,
+        scaling,
     })
 }
 
@@ -277,7 +442,7 @@ where
 }
 
 /// Stabilizability: the PBH test for the eigenvalues with Re λ ≥ 0 only (same tolerance rule
-/// as [`controllability`]); the first failing mode is returned as
+/// and balancing as [`controllability`]); the first failing mode is returned as
 /// [`LinalgError::NotStabilizable`].
 pub(crate) fn check_stabilizable(
     a: &DMatrix<f64>,
@@ -285,6 +450,8 @@ pub(crate) fn check_stabilizable(
     ev: &[(f64, f64)],
 ) -> Result<(), LinalgError> {
     let n = a.nrows();
+    let (_, a_s, b_s) = balance_pair(a, b);
+    let (a, b) = (&a_s, &b_s);
     for &l in ev.iter().filter(|l| l.0 >= 0.0) {
         let md = pbh_mode(a, b, l, Tolerance::Auto)?;
         if md.pbh_rank < n {

@@ -44,7 +44,7 @@ mod util;
 pub use assumptions::{
     check_controllable, controllability, input_rank, matching, matching_direction,
     ControllabilityReport, DirectionReport, InputRankReport, MatchingReport, ModeReport,
-    Uncertainty, MATCHING_DEFAULT_RELATIVE_TOL, PBH_DEFAULT_RELATIVE_TOL,
+    PairScaling, Uncertainty, MATCHING_DEFAULT_RELATIVE_TOL, PBH_DEFAULT_RELATIVE_TOL,
 };
 pub use dense::{
     cond2, norm2, numerical_rank, pseudo_inverse, symmetric_eigenvalue_bounds,
