@@ -26,8 +26,14 @@ pub const SYMMETRY_TOL: f64 = 1e-10;
 pub const MAX_SIGN_ITERATIONS: usize = 100;
 
 /// Newton–Kleinman refinement steps applied after the Hamiltonian sign function (at most;
-/// a step is kept only if it lowers the residual).
-pub const CARE_REFINEMENT_STEPS: usize = 2;
+/// a step is kept only if it lowers the residual, and the refinement stops once a step
+/// no longer halves it).
+pub const CARE_REFINEMENT_STEPS: usize = 8;
+
+/// Iterative-refinement steps of the Lyapunov solvers (at most; each solves the residual
+/// equation `A E + E Aᵀ + R(X) = 0` again, is kept only if it lowers the residual, and the
+/// refinement stops once a step no longer halves it).
+pub const LYAPUNOV_REFINEMENT_STEPS: usize = 4;
 
 /// Solution of a Lyapunov equation.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,19 +44,23 @@ pub struct LyapunovSolution {
     /// Relative residual `‖A X + X Aᵀ + Q‖_F / (2‖A‖_F‖X‖_F + ‖Q‖_F)` (for
     /// [`lyapunov_observability`] the same with A ↔ Aᵀ).
     pub residual: f64,
-    /// Sign-function iterations used.
+    /// Sign-function iterations used (of the first solve).
     pub iterations: usize,
+    /// Iterative-refinement steps kept (at most [`LYAPUNOV_REFINEMENT_STEPS`]).
+    pub refinement_steps: usize,
 }
 
 impl fmt::Display for LyapunovSolution {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "Lyapunov solution ({}×{}): relative residual {}, {} sign iterations",
+            "Lyapunov solution ({}×{}): relative residual {}, {} sign iterations + {} \
+             refinement steps",
             self.x.nrows(),
             self.x.ncols(),
             sci(self.residual),
-            self.iterations
+            self.iterations,
+            self.refinement_steps
         )
     }
 }
@@ -133,7 +143,12 @@ fn check_hurwitz(what: &'static str, a: &DMatrix<f64>) -> Result<Vec<(f64, f64)>
 /// Method: matrix-sign-function iteration on `[[A, Q], [0, −Aᵀ]]` in its 2-block form
 /// (A_{k+1} = (cA_k + A_k⁻¹/c)/2, Q_{k+1} = (cQ_k + A_k⁻¹Q_kA_k⁻ᵀ/c)/2 → 2X), determinant
 /// scaling until the relative change drops below 1e-2, stopped one step after the change is
-/// below √(10 n ε). Cost O(n³) per iteration, typically 6–12 iterations.
+/// below √(10 n ε). Cost O(n³) per iteration, typically 6–12 iterations. Then up to
+/// [`LYAPUNOV_REFINEMENT_STEPS`] steps of iterative refinement: the residual
+/// `R = A X + X Aᵀ + Q` is formed, `A E + E Aᵀ + R = 0` solved by the same iteration and
+/// X ← X + E kept while it lowers the residual. This matters near the imaginary axis: for
+/// A = [[−1e-6, 1], [−1, −1e-6]] the sign iteration alone leaves a relative residual of
+/// 2e-11, one refinement step brings it to the rounding level.
 ///
 /// Errors: shapes / non-finite, [`LinalgError::NotSymmetric`] (Q, relative 1e-10),
 /// [`LinalgError::NotHurwitz`] (with the rightmost eigenvalue; margin n·ε·‖A‖_F),
@@ -183,24 +198,59 @@ fn lyapunov_dm(
     check_shape("Q", q, n, n)?;
     let q = check_symmetric("Q", q, SYMMETRY_TOL)?;
     check_hurwitz(what, a)?;
-    let (x, iterations) = lyap_sign(&to_faer(a), &to_faer(&q))?;
-    let x = from_faer(x.as_ref());
-    let residual = lyap_residual(a, &x, &q);
+    let (x, residual, iterations, refinement_steps) = lyap_refined(a, &q)?;
     Ok(LyapunovSolution {
         x,
         residual,
         iterations,
+        refinement_steps,
     })
 }
 
-fn lyap_residual(a: &DMatrix<f64>, x: &DMatrix<f64>, q: &DMatrix<f64>) -> f64 {
-    let r = a * x + x * a.transpose() + q;
-    let d = 2.0 * a.norm() * x.norm() + q.norm();
-    if d == 0.0 {
-        0.0
-    } else {
-        r.norm() / d
+/// Sign-function solve of `A X + X Aᵀ + Q = 0` plus iterative refinement (see [`lyapunov`]).
+/// Returns (X, relative residual, sign iterations, refinement steps kept).
+fn lyap_refined(
+    a: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, f64, usize, usize), LinalgError> {
+    let af = to_faer(a);
+    let (x, iterations) = lyap_sign(&af, &to_faer(q))?;
+    let mut x = from_faer(x.as_ref());
+    let (mut r, mut res) = lyap_residual(a, &x, q);
+    let mut steps = 0;
+    for _ in 0..LYAPUNOV_REFINEMENT_STEPS {
+        if res == 0.0 {
+            break;
+        }
+        let Ok((e, _)) = lyap_sign(&af, &to_faer(&r)) else {
+            break;
+        };
+        let x_new = &x + from_faer(e.as_ref());
+        let x_new = (&x_new + x_new.transpose()) * 0.5;
+        let (r_new, res_new) = lyap_residual(a, &x_new, q);
+        if res_new >= res {
+            break;
+        }
+        let stalled = res_new > 0.5 * res;
+        x = x_new;
+        r = r_new;
+        res = res_new;
+        steps += 1;
+        if stalled {
+            break;
+        }
     }
+    Ok((x, res, iterations, steps))
+}
+
+/// Residual matrix `A X + X Aᵀ + Q` (symmetrised) and the relative residual
+/// `‖·‖_F / (2‖A‖_F‖X‖_F + ‖Q‖_F)`.
+fn lyap_residual(a: &DMatrix<f64>, x: &DMatrix<f64>, q: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
+    let r = a * x + x * a.transpose() + q;
+    let r = (&r + r.transpose()) * 0.5;
+    let d = 2.0 * a.norm() * x.norm() + q.norm();
+    let rel = if d == 0.0 { 0.0 } else { r.norm() / d };
+    (r, rel)
 }
 
 /// Solution of a continuous algebraic Riccati equation.
@@ -209,12 +259,17 @@ fn lyap_residual(a: &DMatrix<f64>, x: &DMatrix<f64>, q: &DMatrix<f64>) -> f64 {
 pub struct CareSolution {
     /// The stabilizing symmetric solution X.
     pub x: DMatrix<f64>,
-    /// Relative residual
-    /// `‖AᵀX + XA − XGX + Q‖_F / (2‖A‖_F‖X‖_F + ‖G‖_F‖X‖_F² + ‖Q‖_F)`, G = B R⁻¹ Bᵀ.
+    /// Relative residual, relative to the sum of the norms of the terms:
+    /// `‖AᵀX + XA − XGX + Q‖_F / (‖Q‖_F + ‖AᵀX‖_F + ‖XA‖_F + ‖XGX‖_F)`, G = B R⁻¹ Bᵀ.
+    /// Unlike a product bound (‖G‖‖X‖² in the denominator, which can exceed every term by
+    /// orders of magnitude when X is large in a direction G hardly reaches) this tracks the
+    /// error of X.
     pub residual: f64,
+    /// The absolute residual `‖AᵀX + XA − XGX + Q‖_F` of the returned X.
+    pub residual_norm: f64,
     /// Hamiltonian sign-function iterations used.
     pub iterations: usize,
-    /// Newton–Kleinman refinement steps kept.
+    /// Newton–Kleinman refinement steps kept (at most [`CARE_REFINEMENT_STEPS`]).
     pub refinement_steps: usize,
     /// Eigenvalues of the closed loop `A − G X = A − B K`, sorted by (Re, Im); all Re < 0.
     pub closed_loop_eigenvalues: Vec<Complex<f64>>,
@@ -310,12 +365,14 @@ fn care_data(
     Ok(CareData { a, b, q, g, r_chol })
 }
 
+/// Residual matrix of the CARE (symmetrised) and its norm relative to the sum of the norms
+/// of the terms (see [`CareSolution::residual`]).
 fn care_residual(d: &CareData, x: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
     let xa = x * &d.a;
-    let r = xa.transpose() + &xa - x * &d.g * x + &d.q;
+    let xgx = x * &d.g * x;
+    let r = xa.transpose() + &xa - &xgx + &d.q;
     let r = (&r + r.transpose()) * 0.5;
-    let xn = x.norm();
-    let den = 2.0 * d.a.norm() * xn + d.g.norm() * xn * xn + d.q.norm();
+    let den = d.q.norm() + 2.0 * xa.norm() + xgx.norm();
     let rel = if den == 0.0 { 0.0 } else { r.norm() / den };
     (r, rel)
 }
@@ -439,7 +496,7 @@ fn care_impl(d: &CareData) -> Result<CareSolution, LinalgError> {
     let (mut res_mat, mut res) = care_residual(d, &x);
     let mut refinement_steps = 0;
     for _ in 0..CARE_REFINEMENT_STEPS {
-        if res <= 4.0 * f64::EPSILON {
+        if res == 0.0 {
             break;
         }
         let ak = &d.a - &d.g * &x;
@@ -448,18 +505,21 @@ fn care_impl(d: &CareData) -> Result<CareSolution, LinalgError> {
         if re >= 0.0 {
             return Err(axis_error(LinalgError::NotStabilizing { re, im }));
         }
-        let Ok((e, _)) = lyap_sign(&to_faer(&ak.transpose()), &to_faer(&res_mat)) else {
+        let Ok((e, _, _, _)) = lyap_refined(&ak.transpose(), &res_mat) else {
             break;
         };
-        let x_new = &x + from_faer(e.as_ref());
+        let x_new = &x + e;
         let x_new = (&x_new + x_new.transpose()) * 0.5;
         let (rm, r) = care_residual(d, &x_new);
-        if r < res {
-            x = x_new;
-            res_mat = rm;
-            res = r;
-            refinement_steps += 1;
-        } else {
+        if r >= res {
+            break;
+        }
+        let stalled = r > 0.5 * res;
+        x = x_new;
+        res_mat = rm;
+        res = r;
+        refinement_steps += 1;
+        if stalled {
             break;
         }
     }
@@ -471,6 +531,7 @@ fn care_impl(d: &CareData) -> Result<CareSolution, LinalgError> {
     Ok(CareSolution {
         x,
         residual: res,
+        residual_norm: res_mat.norm(),
         iterations,
         refinement_steps,
         closed_loop_eigenvalues: ev.into_iter().map(|(r, i)| Complex::new(r, i)).collect(),
@@ -486,8 +547,14 @@ fn care_impl(d: &CareData) -> Result<CareSolution, LinalgError> {
 /// (2) Hamiltonian `H = [[A, −G], [−Q, −Aᵀ]]`, G = B R⁻¹ Bᵀ, rejected when an eigenvalue has
 /// |Re λ| ≤ 200 n ε ‖H‖_F; (3) sign function W = sign(H) by the scaled Newton iteration;
 /// (4) X from the least-squares system `[W12; W22 + I] X = −[W11 + I; W21]` (QR), symmetrised;
-/// (5) up to [`CARE_REFINEMENT_STEPS`] Newton–Kleinman steps in correction form, each kept only
-/// if it lowers the residual; (6) the closed loop is checked to be Hurwitz.
+/// (5) up to [`CARE_REFINEMENT_STEPS`] Newton–Kleinman steps in correction form
+/// `(A − GX)ᵀ E + E (A − GX) + Res(X) = 0` (solved by the refined Lyapunov solver), each kept
+/// only if it lowers the residual of [`CareSolution::residual`], stopping once a step no
+/// longer halves it; (6) the closed loop is checked to be Hurwitz.
+///
+/// The refinement is what makes weakly actuated unstable modes accurate: for A = diag(2, −1),
+/// B = [1e-5; 1], Q = I, R = 1 the sign function alone leaves a relative error of 2.6e-7 in
+/// X (residual 3e-7), the Newton steps bring it to the 1e-13 level.
 ///
 /// Errors, all with numbers: shapes / non-finite, [`LinalgError::NotSymmetric`],
 /// [`LinalgError::NotPositiveDefinite`] (R), [`LinalgError::NotStabilizable`] (naming the

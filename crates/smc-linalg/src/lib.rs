@@ -53,7 +53,7 @@ pub use dense::{
 pub use eigen::{eigenvalues_bounded, spectral_abscissa, EIGEN_MAX_SWEEPS};
 pub use equations::{
     care, lqr, lyapunov, lyapunov_observability, CareSolution, LqrSolution, LyapunovSolution,
-    CARE_REFINEMENT_STEPS, MAX_SIGN_ITERATIONS, SYMMETRY_TOL,
+    CARE_REFINEMENT_STEPS, LYAPUNOV_REFINEMENT_STEPS, MAX_SIGN_ITERATIONS, SYMMETRY_TOL,
 };
 pub use error::LinalgError;
 pub use regular::RegularForm;
