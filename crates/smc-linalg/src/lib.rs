@@ -56,7 +56,7 @@ pub use equations::{
     CARE_REFINEMENT_STEPS, LYAPUNOV_REFINEMENT_STEPS, MAX_SIGN_ITERATIONS, SYMMETRY_TOL,
 };
 pub use error::LinalgError;
-pub use regular::RegularForm;
+pub use regular::{RegularForm, REGULAR_FORM_CONDITION_LIMIT};
 
 /// Re-export so callers can name the matrix types of the API without a direct dependency.
 pub use nalgebra;

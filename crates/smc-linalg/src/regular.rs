@@ -9,6 +9,14 @@ use crate::LinalgError;
 use core::fmt;
 use nalgebra::{DMatrix, DVector, Dim, Matrix, RawStorage, U1};
 
+/// Condition number of B above which [`RegularForm::warning`] warns: 1/√ε ≈ 6.7e7.
+///
+/// T2 = B⁺ and hence T, T⁻¹ and A* = T A T⁻¹ carry relative errors of order ε·cond(B); past
+/// this limit that is above √ε ≈ 1.5e-8, the accuracy the crate's other √ε tests assume, and
+/// a design built on the regular form should not be trusted without a check in the original
+/// coordinates (or B rescaled / its nearly dependent columns merged).
+pub const REGULAR_FORM_CONDITION_LIMIT: f64 = 67_108_864.0;
+
 /// The regular form of a pair (A, B) (paper eq. 4–8), with the transform in both directions.
 ///
 /// # Construction of T
@@ -212,6 +220,31 @@ impl RegularForm {
     pub fn input_rank(&self) -> &InputRankReport {
         &self.input_rank
     }
+    /// The 2-norm condition number σ_max(B)/σ_min(B) (from the SVD of Assumption 2).
+    pub fn input_condition(&self) -> f64 {
+        let r = &self.input_rank.rank;
+        r.sigma_max() / r.sigma_min()
+    }
+    /// Whether cond(B) ≤ [`REGULAR_FORM_CONDITION_LIMIT`], i.e. the transform is accurate to
+    /// about √ε or better.
+    pub fn is_well_conditioned(&self) -> bool {
+        self.input_condition() <= REGULAR_FORM_CONDITION_LIMIT
+    }
+    /// A warning for the caller to print when B is ill-conditioned
+    /// (cond(B) > [`REGULAR_FORM_CONDITION_LIMIT`]), `None` otherwise. Also part of `Display`.
+    pub fn warning(&self) -> Option<String> {
+        if self.is_well_conditioned() {
+            return None;
+        }
+        let c = self.input_condition();
+        Some(format!(
+            "warning: cond(B) = {} > {}: the regular form (T, A*) is inaccurate, relative \
+             errors up to ε·cond(B) ≈ {}",
+            sci(c),
+            sci(REGULAR_FORM_CONDITION_LIMIT),
+            sci(f64::EPSILON * c)
+        ))
+    }
 
     /// z = T x, eq. (4).
     pub fn to_z<R: Dim, S: RawStorage<f64, R, U1>>(
@@ -334,6 +367,10 @@ impl fmt::Display for RegularForm {
             sci(self.structure_residual),
             sci(self.inverse_residual)
         )?;
+        writeln!(f, "  cond(B) = {}", sci(self.input_condition()))?;
+        if let Some(w) = self.warning() {
+            writeln!(f, "  {w}")?;
+        }
         write!(
             f,
             "  T ={}  A* = T A T⁻¹ ={}  B* ={}",
