@@ -44,7 +44,7 @@ mod util;
 pub use assumptions::{
     check_controllable, controllability, input_rank, matching, matching_direction,
     ControllabilityReport, DirectionReport, InputRankReport, MatchingReport, ModeReport,
-    Uncertainty, MATCHING_DEFAULT_RELATIVE_TOL, PBH_DEFAULT_RELATIVE_TOL,
+    PairScaling, Uncertainty, MATCHING_DEFAULT_RELATIVE_TOL, PBH_DEFAULT_RELATIVE_TOL,
 };
 pub use dense::{
     cond2, norm2, numerical_rank, pseudo_inverse, symmetric_eigenvalue_bounds,
@@ -53,10 +53,10 @@ pub use dense::{
 pub use eigen::{eigenvalues_bounded, spectral_abscissa, EIGEN_MAX_SWEEPS};
 pub use equations::{
     care, lqr, lyapunov, lyapunov_observability, CareSolution, LqrSolution, LyapunovSolution,
-    CARE_REFINEMENT_STEPS, MAX_SIGN_ITERATIONS, SYMMETRY_TOL,
+    CARE_REFINEMENT_STEPS, LYAPUNOV_REFINEMENT_STEPS, MAX_SIGN_ITERATIONS, SYMMETRY_TOL,
 };
 pub use error::LinalgError;
-pub use regular::RegularForm;
+pub use regular::{RegularForm, REGULAR_FORM_CONDITION_LIMIT};
 
 /// Re-export so callers can name the matrix types of the API without a direct dependency.
 pub use nalgebra;
