@@ -8,12 +8,12 @@
 //! A directory is only replaced if it is empty or carries the [`MARKER`] file of a previous
 //! run: `smc run … --out .` cannot delete your work.
 
-use std::fmt::Write as _;
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
+use smc_scenario::spec::csv_num;
 
 /// Name of the marker file that identifies a directory written by `smc`.
 pub const MARKER: &str = ".smc-output";
@@ -231,7 +231,7 @@ pub fn write_csv(path: &Path, run: &RunData) -> Result<(), OutputError> {
     w.write_all(line.as_bytes()).map_err(io_err(path))?;
     for k in 0..run.len() {
         line.clear();
-        let _ = write!(line, "{}", run.t[k]);
+        line.push_str(&csv_num(run.t[k]));
         let rows: [&[f64]; 4] = [
             &run.z[k * run.n..(k + 1) * run.n],
             &run.u[k * run.m..(k + 1) * run.m],
@@ -239,7 +239,8 @@ pub fn write_csv(path: &Path, run: &RunData) -> Result<(), OutputError> {
             &run.w[k * q..(k + 1) * q],
         ];
         for x in rows.iter().flat_map(|r| r.iter()) {
-            let _ = write!(line, ",{x}");
+            line.push(',');
+            line.push_str(&csv_num(*x));
         }
         line.push('\n');
         w.write_all(line.as_bytes()).map_err(io_err(path))?;

@@ -88,6 +88,7 @@ impl DecayRateLmi {
         if !(decay.is_finite() && decay >= 0.0) {
             return Err(LmiError::InvalidParameter {
                 name: "decay rate a",
+                param: "a",
                 value: decay,
                 requirement: "finite and ≥ 0",
             });
@@ -234,6 +235,7 @@ impl DecayRateLmi {
         if q.clone().cholesky().is_none() {
             return Err(LmiError::InvalidParameter {
                 name: "Q (smallest eigenvalue)",
+                param: "q",
                 value: sym_min_eig(q),
                 requirement: "Q must be symmetric positive definite",
             });
@@ -269,6 +271,7 @@ impl DecayRateLmi {
         let x = (&x + x.transpose()) * 0.5;
         let r_inv = r.clone().try_inverse().ok_or(LmiError::InvalidParameter {
             name: "R (smallest eigenvalue)",
+            param: "r",
             value: sym_min_eig(r),
             requirement: "R must be invertible",
         })?;

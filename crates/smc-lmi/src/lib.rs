@@ -93,8 +93,11 @@ pub enum LmiError {
     /// A scalar parameter is outside its admissible range.
     #[error("invalid parameter {name} = {value}: {requirement}")]
     InvalidParameter {
-        /// Parameter name.
+        /// Parameter name, for the message.
         name: &'static str,
+        /// The parameter, structured: `"a"` (decay rate), `"q"`, `"r"` (Riccati weights),
+        /// `"margin"`, `"x_cap"` (SDP options).
+        param: &'static str,
         /// Its value.
         value: f64,
         /// What it must satisfy.
@@ -167,6 +170,23 @@ pub enum LmiError {
 }
 
 impl LmiError {
+    /// The parameter an error is about: the structured `param` of
+    /// [`LmiError::InvalidParameter`], or `"q"`/`"r"` when the Riccati solver found the weight
+    /// Q or R not positive definite.
+    pub fn param(&self) -> Option<&'static str> {
+        match self {
+            LmiError::InvalidParameter { param, .. } => Some(param),
+            LmiError::Linalg(smc_linalg::LinalgError::NotPositiveDefinite { what, .. }) => {
+                match *what {
+                    "Q" => Some("q"),
+                    "R" => Some("r"),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+    }
+
     /// `true` for the two verdicts "this LMI has no solution" (PBH certificate or SDP status),
     /// as opposed to argument errors and numerical failures.
     pub fn is_infeasible(&self) -> bool {

@@ -98,6 +98,7 @@ pub fn care_sign(
     check_shape("R", r, m, m)?;
     let r_chol = r.clone().cholesky().ok_or(LmiError::InvalidParameter {
         name: "R (smallest eigenvalue)",
+        param: "r",
         value: crate::sym_min_eig(r),
         requirement: "R must be symmetric positive definite",
     })?;

@@ -89,6 +89,7 @@ impl LmiProblem {
         if !(opts.margin.is_finite() && opts.margin >= 0.0) {
             return Err(LmiError::InvalidParameter {
                 name: "SDP margin",
+                param: "margin",
                 value: opts.margin,
                 requirement: "finite and ≥ 0",
             });
@@ -181,6 +182,7 @@ impl DecayRateLmi {
         if !(opts.x_cap.is_finite() && opts.x_cap > opts.margin) {
             return Err(LmiError::InvalidParameter {
                 name: "SDP x_cap",
+                param: "x_cap",
                 value: opts.x_cap,
                 requirement: "finite and larger than the margin",
             });

@@ -145,6 +145,16 @@ fn assumptions(
     let rank = input_rank(b, Tolerance::Auto).map_err(lin)?;
     s2.info(format!("    {rank}"));
     s2.cond(rank.is_full_rank(), format!("rank B = {}", sc.m));
+    let sv = b.singular_values();
+    let (hi, lo) = (sv.max(), sv.min());
+    let cond = if lo > 0.0 { hi / lo } else { f64::INFINITY };
+    if cond > smc_linalg::REGULAR_FORM_CONDITION_LIMIT {
+        s2.info(format!(
+            "    warning: cond₂(B) = {cond:.3e} exceeds {:.3e}: the regular form (eq. 4–8) and \
+             (QB*)⁻¹ of eq. (26) lose about log10(cond) digits; rescale the inputs",
+            smc_linalg::REGULAR_FORM_CONDITION_LIMIT
+        ));
+    }
 
     let mut s3 = Section::new("Assumption 3 (matched uncertainty)");
     s3.cond(
@@ -216,6 +226,13 @@ fn theorem1_section(
             _ => format!("(13) λ_min(A12 Γ) = θ > 0: θ = {:.6}", c.value),
         };
         s.cond(c.pass, text);
+    }
+    if r.eta <= 0.0 && p > sc.m {
+        s.info(format!(
+            "    (13) cannot hold for any Λ: A12 Λ is ({p}×{p}) of rank ≤ m = {} < n − m = {p}, so \
+             λ_min(A12 Λ) ≤ 0 — a structural limit of this plant (n − m > m), not a tuning problem",
+            sc.m
+        ));
     }
     for c in &r.symmetry {
         s.info(format!(

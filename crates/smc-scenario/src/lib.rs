@@ -44,12 +44,35 @@ use std::path::Path;
 pub use locate::LineCol;
 pub use spec::{Diagnostic, Scenario, ScenarioError, Source};
 
-/// Reads and checks a scenario file: [`parse`] of its text.
+/// Largest scenario file [`load`] reads (16 MiB): a scenario is a few kilobytes, so anything
+/// near this is a mistake (`/dev/zero`, a data file), refused before it fills memory.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// Reads and checks a scenario file: [`parse`] of its text, at most [`MAX_FILE_BYTES`] long.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+    use std::io::Read as _;
+    let io = |source| ScenarioError::Io {
         file: path.to_path_buf(),
         source,
-    })?;
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(ScenarioError::Invalid(Diagnostic {
+            file: path.to_path_buf(),
+            key: String::new(),
+            pos: None,
+            message: format!(
+                "the file is larger than {} MiB: not a scenario file",
+                MAX_FILE_BYTES >> 20
+            ),
+        }));
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))?;
     parse(path, &text)
 }
 
@@ -81,7 +104,14 @@ pub fn override_t_final(sc: &mut Scenario, t: f64) -> Result<(), ScenarioError> 
     if sc.simulation.dt_out > t {
         sc.simulation.dt_out = t;
     }
-    Ok(())
+    // The new horizon must be able to finish like a file's own (bad input, exit code 2).
+    validate::check_budget(sc, "simulation.t_final").map_err(|e| match e {
+        ScenarioError::Invalid(mut d) => {
+            d.message = format!("--t-final {}: {}", spec::num(t), d.message);
+            ScenarioError::Invalid(d)
+        }
+        other => other,
+    })
 }
 
 /// An error and its sources in one line, `"outer: inner: …"` (each cause once: a message that

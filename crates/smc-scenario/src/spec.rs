@@ -526,6 +526,33 @@ pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e6;
 /// Default number of output intervals when `dt_out` is absent.
 pub const DEFAULT_OUTPUT_POINTS: f64 = 2000.0;
 
+/// Most bytes the record of one run may need (every output-grid point of t, z, u, s and the
+/// controller memory): a larger request is bad input at `simulation.dt_out`, not an abort.
+pub const MAX_RECORD_BYTES: u64 = 1 << 31;
+
+/// A number for messages: Rust's shortest round-trip form, in exponent notation when the
+/// positional form would be long (`1e300` rather than 301 digits).
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if a.is_finite() && a != 0.0 && !(1e-5..1e15).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// A number for CSV files: Rust's shortest round-trip form (the same bits when read back),
+/// in exponent notation only far outside the range of physical values (|x| ≥ 1e16 or below
+/// 1e-16), where the positional form runs to hundreds of digits (1e300, 1e-300).
+pub fn csv_num(x: f64) -> String {
+    let a = x.abs();
+    if a.is_finite() && a != 0.0 && !(1e-16..1e16).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Most fixed steps a scenario may ask for (t_final/h): beyond this a run would take hours to
 /// days, which is a mistyped `h` rather than a plan (`smc run --t-final` may still go further).
 pub const MAX_FIXED_STEPS: f64 = 1e10;

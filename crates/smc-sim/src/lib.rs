@@ -43,6 +43,8 @@ mod error;
 pub mod metrics;
 mod options;
 mod record;
+#[cfg(feature = "serde")]
+mod serde_num;
 mod sim;
 
 pub use closed_loop::{ClosedLoop, ControlFaultMark, HeldPlant};

@@ -79,8 +79,9 @@ impl SettleTime {
 
 /// Figures of one run (see the module docs for the quadrature).
 ///
-/// With the `serde` feature it serializes with the keys of the CLI's `metrics.json`: the Rust
-/// field names, except `convergence_time_1e-2` / `_1e-3` (for `convergence_time_1e2` / `_1e3`),
+/// With the `serde` feature it serializes with the keys of `metrics.json`: the Rust field
+/// names (non-finite figures as the strings `"inf"`, `"-inf"`, `"NaN"`, so that a diverged
+/// ISE is not the `null` of a time never reached), except `convergence_time_1e-2` / `_1e-3` (for `convergence_time_1e2` / `_1e3`),
 /// `rhs_evaluations` (`rhs_evals`) and `controller_evaluations` (`controller_evals`), in the
 /// order of the fields.
 #[derive(Clone, Debug, PartialEq)]
@@ -99,22 +100,30 @@ pub struct Metrics {
     #[cfg_attr(feature = "serde", serde(rename = "convergence_time_1e-3"))]
     pub convergence_time_1e3: Option<f64>,
     /// IAE = ∫ ‖z‖ dt.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num"))]
     pub iae: f64,
     /// ISE = ∫ ‖z‖² dt.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num"))]
     pub ise: f64,
     /// ITAE = ∫ (t − t_0) ‖z‖ dt.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num"))]
     pub itae: f64,
     /// max_k |u_i(t_k)| per input i.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num::vec"))]
     pub max_abs_u: Vec<f64>,
     /// Total variation Σ_k |u_i(t_{k+1}) − u_i(t_k)| per input i (grid-dependent, see module
     /// docs).
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num::vec"))]
     pub total_variation_u: Vec<f64>,
     /// Control energy ∫ ‖u‖² dt.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num"))]
     pub control_energy: f64,
     /// ‖z‖ at the last recorded time.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num"))]
     pub final_norm_z: f64,
     /// The last recorded value of the memory component labelled `kappa_hat` (eq. 28), if the
     /// controller has one.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_num::option"))]
     pub final_kappa_hat: Option<f64>,
     /// Right-hand side evaluations (from the stepper's statistics; in continuous mode each is one
     /// plant and one controller evaluation, in sampled-data mode one plant evaluation).

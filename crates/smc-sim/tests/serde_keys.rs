@@ -141,3 +141,29 @@ fn options_and_mode_round_trip() {
     let back: RunCounters = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
     assert_eq!(back, r);
 }
+
+/// A diverged run's ISE is not written as `null` (which reads as "never reached"): non-finite
+/// figures are the strings "inf", "-inf", "NaN", and they read back.
+#[test]
+fn non_finite_metrics_are_not_null() {
+    let mut m = metrics();
+    m.ise = f64::INFINITY;
+    m.itae = f64::NAN;
+    m.max_abs_u = vec![1.0, f64::NEG_INFINITY];
+    m.final_kappa_hat = Some(f64::INFINITY);
+    let v = serde_json::to_value(&m).unwrap();
+    assert_eq!(v["ise"], serde_json::json!("inf"));
+    assert_eq!(v["itae"], serde_json::json!("NaN"));
+    assert_eq!(v["max_abs_u"], serde_json::json!([1.0, "-inf"]));
+    assert_eq!(v["final_kappa_hat"], serde_json::json!("inf"));
+    assert_eq!(
+        v["convergence_time_1e-2"].is_null(),
+        m.convergence_time_1e2.is_none()
+    );
+    let back: Metrics = serde_json::from_value(v).unwrap();
+    assert_eq!(back.ise, f64::INFINITY);
+    assert!(back.itae.is_nan());
+    assert_eq!(back.max_abs_u[1], f64::NEG_INFINITY);
+    assert_eq!(back.final_kappa_hat, Some(f64::INFINITY));
+    assert_eq!(back.iae, m.iae);
+}

@@ -424,19 +424,12 @@ fn compare_err(sc: &Scenario, e: CompareError) -> ScenarioError {
         CompareError::DimensionMismatch { what, .. } if what.starts_with("output") => {
             "controller.output".into()
         }
-        CompareError::Lmi(_) => {
-            if matches!(
-                &sc.controller,
-                ControllerSpec::TsmcLmi {
-                    riccati: Some(_),
-                    ..
-                }
-            ) {
-                "controller.riccati_q".into()
-            } else {
-                "controller.decay".into()
-            }
-        }
+        CompareError::Lmi(l) => match l.param() {
+            Some("q") => "controller.riccati_q".into(),
+            Some("r") => "controller.riccati_r".into(),
+            // Every other LMI failure (infeasible, margin) is about the decay rate asked for.
+            _ => "controller.decay".into(),
+        },
         _ => "controller".into(),
     };
     sc.source.rejected(key, e)

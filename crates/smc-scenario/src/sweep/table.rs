@@ -3,7 +3,7 @@
 //! shortest round-trip formatting, so parsing a row and writing it again gives the same bytes;
 //! an absent metric (e.g. a convergence time that never happened) is an empty field.
 
-use crate::spec::Scenario;
+use crate::spec::{csv_num, Scenario};
 
 use super::draw::{plant_params, Draw};
 use crate::spec::SweepSpec;
@@ -137,12 +137,12 @@ impl RunRow {
     /// The CSV line (without newline).
     pub fn to_line(&self) -> String {
         let mut f = vec![self.index.to_string(), self.seed.to_string()];
-        f.extend(self.drawn.iter().map(|x| x.to_string()));
+        f.extend(self.drawn.iter().map(|x| csv_num(*x)));
         f.push(self.success.to_string());
         f.extend(
             self.metrics
                 .iter()
-                .map(|x| x.map_or_else(String::new, |v| v.to_string())),
+                .map(|x| x.map_or_else(String::new, csv_num)),
         );
         let reason = self.reason.replace(['\n', '\r'], " ").replace('"', "\"\"");
         f.push(format!("\"{reason}\""));

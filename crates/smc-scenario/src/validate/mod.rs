@@ -11,9 +11,10 @@ mod surface;
 mod sweep;
 
 use crate::raw::{RawMatrix, RawScenario};
-use crate::spec::{Mat, Scenario, ScenarioError, Source};
+use crate::spec::{num, Mat, Scenario, ScenarioError, Source};
 
 pub(crate) use controller::control_error;
+pub(crate) use simulation::check_budget;
 pub(crate) use sweep::validate_spec;
 
 struct V<'a> {
@@ -27,7 +28,7 @@ impl V<'_> {
         } else {
             Err(self
                 .src
-                .invalid(key, format!("must be a finite number, got {x}")))
+                .invalid(key, format!("must be a finite number, got {}", num(x))))
         }
     }
     fn positive(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
@@ -35,7 +36,9 @@ impl V<'_> {
         if x > 0.0 {
             Ok(x)
         } else {
-            Err(self.src.invalid(key, format!("must be > 0, got {x}")))
+            Err(self
+                .src
+                .invalid(key, format!("must be > 0, got {}", num(x))))
         }
     }
     fn nonneg(&self, key: &str, x: f64) -> Result<f64, ScenarioError> {
@@ -43,7 +46,9 @@ impl V<'_> {
         if x >= 0.0 {
             Ok(x)
         } else {
-            Err(self.src.invalid(key, format!("must be >= 0, got {x}")))
+            Err(self
+                .src
+                .invalid(key, format!("must be >= 0, got {}", num(x))))
         }
     }
     fn opt_finite(&self, key: &str, x: Option<f64>, default: f64) -> Result<f64, ScenarioError> {
@@ -131,6 +136,9 @@ fn shape_hint(rows: Option<usize>, cols: Option<usize>) -> String {
     }
 }
 
+/// Longest scenario `name` (it goes into every figure title and file report).
+pub const MAX_NAME_CHARS: usize = 200;
+
 /// Checks a parsed file table by table into a [`Scenario`] (Assumptions 1–2 excepted).
 pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, ScenarioError> {
     let v = V { src: &source };
@@ -145,6 +153,15 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
     let integrator = simulation::integrator(&v, raw.integrator, &simulation)?;
     let sweep = validate_spec(raw.sweep, &source, &plant, &uncertainty, &simulation)?;
     let name = match raw.name {
+        Some(n) if n.chars().count() > MAX_NAME_CHARS => {
+            return Err(source.invalid(
+                "name",
+                format!(
+                    "is {} characters long, more than the maximum {MAX_NAME_CHARS} (it titles every figure)",
+                    n.chars().count()
+                ),
+            ))
+        }
         Some(n) if !n.trim().is_empty() => n,
         Some(_) => return Err(source.invalid("name", "must not be empty")),
         None => source
@@ -152,7 +169,7 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
             .file_stem()
             .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned()),
     };
-    Ok(Scenario {
+    let sc = Scenario {
         name,
         description: raw.description.unwrap_or_default(),
         n,
@@ -166,5 +183,7 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
         simulation,
         sweep,
         source,
-    })
+    };
+    check_budget(&sc, "simulation.dt_out")?;
+    Ok(sc)
 }

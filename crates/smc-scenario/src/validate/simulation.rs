@@ -5,8 +5,8 @@ use smc_integrate::DpOptions;
 
 use crate::raw::{RawActuator, RawIntegrator, RawSimulation};
 use crate::spec::{
-    ActuatorSpec, IntegratorSpec, Mode, ScenarioError, SimulationSpec, DEFAULT_DIVERGENCE_BOUND,
-    DEFAULT_H, DEFAULT_OUTPUT_POINTS, MAX_FIXED_STEPS,
+    num, ActuatorSpec, IntegratorSpec, Mode, Scenario, ScenarioError, SimulationSpec,
+    DEFAULT_DIVERGENCE_BOUND, DEFAULT_H, DEFAULT_OUTPUT_POINTS, MAX_FIXED_STEPS, MAX_RECORD_BYTES,
 };
 
 /// `[actuator]` (absent: no saturation, as in the paper).
@@ -45,16 +45,6 @@ pub(super) fn simulation(
         return Err(v.src.invalid(
             "simulation.dt_out",
             format!("must be <= t_final = {t_final}, got {dt_out}"),
-        ));
-    }
-    // The simulator's own limit on the output grid (smc_sim::SimOptions::max_grid_points),
-    // reported here as bad input at the key rather than as a failed run.
-    if let Err(smc_sim::ConfigError::GridTooLarge { points, max }) =
-        smc_sim::SimOptions::new(0.0, t_final, dt_out).validate()
-    {
-        return Err(v.src.invalid(
-            "simulation.dt_out",
-            format!("t_final/dt_out = {t_final}/{dt_out} needs {points} output points, more than the maximum {max}: use a larger dt_out"),
         ));
     }
     let mode_s = v.choice(
@@ -144,7 +134,21 @@ pub(super) fn integrator(
                 ));
             }
             let h0 = match h0 {
-                Some(h) => Some(v.positive("integrator.h0", h)?),
+                Some(h) => {
+                    let h = v.positive("integrator.h0", h)?;
+                    if h < h_min || h > h_max {
+                        return Err(v.src.invalid(
+                            "integrator.h0",
+                            format!(
+                                "must lie in [h_min, h_max] = [{}, {}], got {}",
+                                num(h_min),
+                                num(h_max),
+                                num(h)
+                            ),
+                        ));
+                    }
+                    Some(h)
+                }
                 None => None,
             };
             let max_steps = max_steps.unwrap_or(10_000_000);
@@ -166,30 +170,116 @@ pub(super) fn integrator(
 
 fn fixed_step(v: &V<'_>, h: f64, sim: &SimulationSpec) -> Result<f64, ScenarioError> {
     let h = v.positive("integrator.h", h)?;
-    let steps = sim.t_final / h;
-    if steps > MAX_FIXED_STEPS {
-        return Err(v.src.invalid(
-            "integrator.h",
-            format!(
-                "t_final/h = {}/{h} = {steps:e} steps, more than the maximum {MAX_FIXED_STEPS:e}: use a larger h",
-                sim.t_final
-            ),
-        ));
-    }
     if h > sim.dt_out {
         return Err(v.src.invalid(
             "integrator.h",
             format!("must be <= simulation.dt_out = {}, got {h}", sim.dt_out),
         ));
     }
+    Ok(h)
+}
+
+/// The key of the integrator's step in messages, and how to name it: `integrator.h` when the
+/// file has an `[integrator]` table, else the default the scenario runs with.
+fn step_key(sc: &Scenario) -> (&'static str, String) {
+    let given = crate::locate::locate(&sc.source.text, "integrator").is_some();
+    if given {
+        ("integrator.h", String::new())
+    } else {
+        (
+            "integrator",
+            format!(" (the default integrator: rk4, h = {DEFAULT_H}; add an [integrator] table)"),
+        )
+    }
+}
+
+/// Accepted input must be able to finish: the output grid, the record's memory, the number of
+/// fixed steps and of samples are bounded, for the values given and for the defaults alike,
+/// and again after a `--t-final` override (`t_key` is where a horizon problem is reported).
+pub(crate) fn check_budget(sc: &Scenario, t_key: &str) -> Result<(), ScenarioError> {
+    let sim = &sc.simulation;
+    let (t_final, dt_out) = (sim.t_final, sim.dt_out);
+    let grid_key = if t_key == "simulation.t_final" {
+        t_key
+    } else {
+        "simulation.dt_out"
+    };
+    // The simulator's own limit on the output grid (smc_sim::SimOptions::max_grid_points).
+    if let Err(smc_sim::ConfigError::GridTooLarge { points, max }) =
+        smc_sim::SimOptions::new(0.0, t_final, dt_out).validate()
+    {
+        return Err(sc.source.invalid(
+            grid_key,
+            format!(
+                "t_final/dt_out = {}/{} needs {points} output points, more than the maximum {max}: use a larger dt_out",
+                num(t_final),
+                num(dt_out)
+            ),
+        ));
+    }
+    // The record holds every grid point: t, z (n), u (m), s (m) and at most m + 1 controller
+    // memory components, 8 bytes each.
+    let points = (t_final / dt_out).ceil() + 1.0;
+    let width = (1 + sc.n + 3 * sc.m + 1) as f64;
+    let bytes = points * width * 8.0;
+    if bytes > MAX_RECORD_BYTES as f64 {
+        return Err(sc.source.invalid(
+            grid_key,
+            format!(
+                "the record of {points:e} output points × {width} columns needs {bytes:.3e} bytes, more than the maximum {MAX_RECORD_BYTES:e}: use a larger dt_out"
+            ),
+        ));
+    }
+    let (h_key, default_note) = step_key(sc);
+    if let Some(h) = sc.integrator.fixed_step() {
+        let steps = t_final / h;
+        if steps > MAX_FIXED_STEPS {
+            let key = if t_key == "simulation.t_final" {
+                t_key
+            } else {
+                h_key
+            };
+            return Err(sc.source.invalid(
+                key,
+                format!(
+                    "t_final/h = {}/{} = {steps:e} steps, more than the maximum {MAX_FIXED_STEPS:e}: use a larger h{default_note}",
+                    num(t_final),
+                    num(h)
+                ),
+            ));
+        }
+        if let Mode::Sampled { ts } = sim.mode {
+            let ratio = ts / h;
+            if ratio.round() < 1.0 || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) {
+                return Err(sc.source.invalid(
+                    h_key,
+                    format!(
+                        "sampled mode needs ts/h to be an integer >= 1, got ts = {}, h = {} (ratio {}){default_note}",
+                        num(ts),
+                        num(h),
+                        num(ratio)
+                    ),
+                ));
+            }
+        }
+    }
     if let Mode::Sampled { ts } = sim.mode {
-        let ratio = ts / h;
-        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) {
-            return Err(v.src.invalid(
-                "integrator.h",
-                format!("sampled mode needs ts/h to be an integer, got ts = {ts}, h = {h} (ratio {ratio})"),
+        let samples = t_final / ts;
+        if samples > MAX_FIXED_STEPS {
+            let key = if t_key == "simulation.t_final" {
+                t_key
+            } else {
+                "simulation.ts"
+            };
+            return Err(sc.source.invalid(
+                key,
+                format!(
+                    "t_final/ts = {}/{} = {samples:e} samples, more than the maximum {MAX_FIXED_STEPS:e}: use a larger ts",
+                    num(t_final),
+                    num(ts)
+                ),
             ));
         }
     }
-    Ok(h)
+    Ok(())
 }
