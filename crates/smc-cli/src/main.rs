@@ -1,7 +1,8 @@
 //! The `smc` command: `smc run`, `smc check`, `smc paper`.
 //!
 //! Exit codes: 0 success; 1 a design condition failed (`check`) or a run failed (fault,
-//! I/O); 2 bad input (unreadable or invalid scenario, bad command line).
+//! I/O); 2 bad input (unreadable or invalid scenario, bad command line such as `smc sweep
+//! --runs 0`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -118,6 +119,9 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    // Best effort: without the handlers a signal leaves staging directories, which the next
+    // run into the same parent removes.
+    let _ = smc_cli::output::install_signal_cleanup();
     let result = match cli.command {
         Command::Run {
             scenario,
@@ -169,6 +173,12 @@ fn main() -> ExitCode {
             if let Some(se) = e.downcast_ref::<ScenarioError>() {
                 eprintln!("error: {se}");
                 return ExitCode::from(2);
+            }
+            if let Some(se) = e.downcast_ref::<smc_cli::sweep::SweepError>() {
+                if se.is_usage() {
+                    eprintln!("error: {se}");
+                    return ExitCode::from(2);
+                }
             }
             eprintln!("error: {e:#}");
             ExitCode::from(1)

@@ -1,17 +1,31 @@
 //! Output files, written so that an interrupted or failed run never leaves a directory that
 //! looks finished.
 //!
-//! [`StagedDir`] creates a hidden sibling `DIR/../.NAME.partial-<pid>-<nanos>`, everything is
-//! written there, and [`StagedDir::commit`] renames it to `DIR` (moving a previous `smc` output
-//! aside first and deleting it afterwards). Dropping an uncommitted [`StagedDir`] deletes the
-//! staging directory. A crash (SIGKILL) can leave a `.partial-` directory behind, never a `DIR`.
-//! A directory is only replaced if it is empty or carries the [`MARKER`] file of a previous
-//! run: `smc run … --out .` cannot delete your work.
+//! [`StagedDir`] creates a hidden sibling `DIR/../.NAME.partial-<pid>-<n>-<nanos>`, everything
+//! is written there, and [`StagedDir::commit`] renames it to `DIR` (moving a previous `smc`
+//! output aside to `.NAME.old-<pid>-<n>-<nanos>` first and deleting it afterwards). Dropping an
+//! uncommitted [`StagedDir`] deletes the staging directory. A directory is only replaced if it
+//! is empty or carries the [`MARKER`] file of a previous run: `smc run … --out .` cannot delete
+//! your work.
+//!
+//! * One writer per target: a lock file `DIR/../.NAME.lock` (created with `create_new`,
+//!   holding the pid, removed on drop) is taken by [`StagedDir::create`] and held until commit
+//!   or drop; a second `smc` writing the same `DIR` fails with [`OutputError::InUse`]. A lock
+//!   whose pid is dead (no `/proc/PID` on Linux) is stale and broken.
+//! * `--out` that is a symbolic link is written *through*: the link is resolved and the
+//!   directory it points to is replaced; the link itself is kept.
+//! * Cleanup: with [`install_signal_cleanup`] (the `smc` binary calls it), SIGINT, SIGTERM and
+//!   SIGHUP remove the staging directories, backups and locks of the process before it exits
+//!   with 128 + the signal. What a SIGKILL leaves (`.NAME.partial-PID-…`, `.NAME.old-PID-…`) is
+//!   removed by the next [`StagedDir::create`] into the same parent once PID is dead (on
+//!   systems without `/proc`, once the entry is a day old).
 
 use std::fmt::Write as _;
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
 use serde::Serialize;
 
@@ -36,6 +50,16 @@ pub enum OutputError {
     /// The target exists and is not a directory.
     #[error("{}: exists and is not a directory", .0.display())]
     NotADirectory(PathBuf),
+    /// Another `smc` process (or another writer in this one) is writing the target.
+    #[error("{}: in use by another smc process ({}, lock file {}); wait for it to finish, or delete the lock file if no smc is running", target.display(), pid.map_or_else(|| "pid unknown".to_string(), |p| format!("pid {p}")), lock.display())]
+    InUse {
+        /// The target directory.
+        target: PathBuf,
+        /// The lock file.
+        lock: PathBuf,
+        /// The pid written in the lock file, if readable.
+        pid: Option<u32>,
+    },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> OutputError + '_ {
@@ -45,18 +69,229 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> OutputError + '_ {
     }
 }
 
+/// A name part no other staging directory, backup or stale lock of any process uses:
+/// `<pid>-<counter>-<nanos>`.
+fn unique() -> String {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    format!(
+        "{}-{}-{nanos}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// Paths this process must remove if it is stopped by a signal: staging directories, backups
+/// and lock files.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn register(p: &Path) {
+    if let Ok(mut v) = LIVE.lock() {
+        v.push(p.to_path_buf());
+    }
+}
+
+fn unregister(p: &Path) {
+    if let Ok(mut v) = LIVE.lock() {
+        v.retain(|x| x != p);
+    }
+}
+
+/// Removes every registered staging directory, backup and lock file (the signal path).
+fn remove_registered() {
+    let paths = LIVE.lock().map(|mut v| std::mem::take(&mut *v));
+    for p in paths.unwrap_or_default() {
+        if p.is_dir() {
+            let _ = fs::remove_dir_all(&p);
+        } else {
+            let _ = fs::remove_file(&p);
+        }
+    }
+}
+
+/// Installs handlers for SIGINT, SIGTERM and SIGHUP that remove this process's staging
+/// directories, backups and lock files, then exit with 128 + the signal number. A sweep's
+/// journal is not registered and survives, so `--resume` continues it. No-op off Unix.
+pub fn install_signal_cleanup() -> io::Result<()> {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+        std::thread::Builder::new()
+            .name("smc-signals".into())
+            .spawn(move || {
+                if let Some(sig) = signals.forever().next() {
+                    remove_registered();
+                    std::process::exit(128 + sig);
+                }
+            })?;
+    }
+    Ok(())
+}
+
+/// Whether process `pid` is alive: `Some` on Linux (from `/proc`), `None` where that cannot be
+/// told.
+fn pid_alive(pid: u32) -> Option<bool> {
+    let proc = Path::new("/proc");
+    if cfg!(target_os = "linux") && proc.join("self").exists() {
+        Some(proc.join(pid.to_string()).exists())
+    } else {
+        None
+    }
+}
+
+/// The pid in a staging or backup name `.NAME.partial-PID-…` / `.NAME.old-PID-…`.
+fn owner_pid(file_name: &str) -> Option<u32> {
+    if !file_name.starts_with('.') {
+        return None;
+    }
+    let rest = [".partial-", ".old-"]
+        .iter()
+        .find_map(|m| file_name.rfind(m).map(|i| &file_name[i + m.len()..]))?;
+    let (pid, tail) = rest.split_once('-')?;
+    if tail.is_empty() {
+        return None;
+    }
+    pid.parse().ok()
+}
+
+/// Removes staging directories and backups in `parent` left by dead processes (a SIGKILL, a
+/// power cut): those whose owner pid is not alive, or, where liveness cannot be told, that are
+/// older than a day. Entries of this process are left alone. Best effort: errors are ignored.
+pub fn remove_stale(parent: &Path) {
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    let me = std::process::id();
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = owner_pid(&name.to_string_lossy()) else {
+            continue;
+        };
+        if pid == me || !e.file_type().is_ok_and(|t| t.is_dir()) {
+            continue;
+        }
+        let stale = match pid_alive(pid) {
+            Some(alive) => !alive,
+            None => e
+                .metadata()
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_some_and(|age| age.as_secs() > 24 * 3600),
+        };
+        if stale {
+            let _ = fs::remove_dir_all(e.path());
+        }
+    }
+}
+
+/// The lock file of a target: one writer at a time. Removed on drop.
+#[derive(Debug)]
+struct DirLock {
+    path: PathBuf,
+}
+
+impl DirLock {
+    fn acquire(target: &Path, parent: &Path, name: &str) -> Result<Self, OutputError> {
+        let path = parent.join(format!(".{name}.lock"));
+        for attempt in 0..2 {
+            match fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    register(&path);
+                    let lock = Self { path };
+                    writeln!(f, "{}", std::process::id()).map_err(io_err(&lock.path))?;
+                    return Ok(lock);
+                }
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                    let holder = read_pid(&path);
+                    let dead = holder.is_some_and(|p| pid_alive(p) == Some(false));
+                    if attempt == 0 && dead && break_stale(&path, holder) {
+                        continue;
+                    }
+                    return Err(OutputError::InUse {
+                        target: target.to_path_buf(),
+                        lock: path,
+                        pid: holder,
+                    });
+                }
+                Err(e) => return Err(io_err(&path)(e)),
+            }
+        }
+        Err(OutputError::InUse {
+            target: target.to_path_buf(),
+            pid: read_pid(&path),
+            lock: path,
+        })
+    }
+}
+
+fn read_pid(path: &Path) -> Option<u32> {
+    fs::read_to_string(path).ok()?.trim().parse().ok()
+}
+
+/// Removes a stale lock of dead process `dead`. The lock is first renamed to a unique name
+/// (only one process wins the rename); if what was renamed is not the dead process's lock (a
+/// fresh one replaced it meanwhile) it is put back. True when the stale lock is gone.
+fn break_stale(path: &Path, dead: Option<u32>) -> bool {
+    let aside = path.with_extension(format!("lock.stale-{}", unique()));
+    if fs::rename(path, &aside).is_err() {
+        // Someone else broke it: try again to create.
+        return true;
+    }
+    if read_pid(&aside) == dead {
+        let _ = fs::remove_file(&aside);
+        true
+    } else {
+        let _ = fs::hard_link(&aside, path);
+        let _ = fs::remove_file(&aside);
+        false
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.path);
+        unregister(&self.path);
+    }
+}
+
 /// A staging directory that becomes `target` on [`StagedDir::commit`].
 #[derive(Debug)]
 pub struct StagedDir {
+    /// The directory replaced (a symbolic link given as target resolved).
     target: PathBuf,
+    /// The target as given.
+    shown: PathBuf,
     staging: PathBuf,
     committed: bool,
+    /// Held until commit or drop.
+    _lock: DirLock,
+}
+
+/// `target`, with a symbolic link resolved (write through the link).
+fn resolve(target: &Path) -> Result<PathBuf, OutputError> {
+    match fs::symlink_metadata(target) {
+        Ok(md) if md.file_type().is_symlink() => fs::canonicalize(target).map_err(io_err(target)),
+        _ => Ok(target.to_path_buf()),
+    }
 }
 
 impl StagedDir {
-    /// Checks that `target` may be (re)placed and creates the staging directory beside it.
+    /// Checks that `target` may be (re)placed, takes its lock (or fails with
+    /// [`OutputError::InUse`]), removes stale staging directories of dead processes beside it
+    /// and creates the staging directory. A `target` that is a symbolic link is resolved: the
+    /// directory it points to is the one replaced.
     pub fn create(target: &Path) -> Result<Self, OutputError> {
-        check_replaceable(target)?;
+        let shown = target.to_path_buf();
+        let target = resolve(target)?;
+        check_replaceable(&target)?;
         let parent = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -65,15 +300,17 @@ impl StagedDir {
         let name = target
             .file_name()
             .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.subsec_nanos());
-        let staging = parent.join(format!(".{name}.partial-{}-{nanos}", std::process::id()));
+        let lock = DirLock::acquire(&shown, &parent, &name)?;
+        remove_stale(&parent);
+        let staging = parent.join(format!(".{name}.partial-{}", unique()));
         fs::create_dir(&staging).map_err(io_err(&staging))?;
+        register(&staging);
         Ok(Self {
-            target: target.to_path_buf(),
+            target,
+            shown,
             staging,
             committed: false,
+            _lock: lock,
         })
     }
 
@@ -82,7 +319,7 @@ impl StagedDir {
         &self.staging
     }
 
-    /// The final directory.
+    /// The final directory (a symbolic link given as target resolved).
     pub fn target(&self) -> &Path {
         &self.target
     }
@@ -92,7 +329,8 @@ impl StagedDir {
         self.staging.join(name)
     }
 
-    /// Writes the marker and moves the staging directory to the target.
+    /// Writes the marker and moves the staging directory to the target; returns the target as
+    /// given to [`StagedDir::create`]. On failure the previous output is put back.
     pub fn commit(mut self) -> Result<PathBuf, OutputError> {
         let marker = self.staging.join(MARKER);
         fs::write(
@@ -100,21 +338,41 @@ impl StagedDir {
             b"written by smc; this directory may be replaced by the next run\n",
         )
         .map_err(io_err(&marker))?;
-        // The target may have appeared meanwhile: check again.
+        // The target may have appeared meanwhile (a writer that is not smc): check again.
         check_replaceable(&self.target)?;
         let old = if self.target.exists() {
-            let old = self.staging.with_extension("old");
-            fs::rename(&self.target, &old).map_err(io_err(&self.target))?;
+            let name = self
+                .target
+                .file_name()
+                .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+            let old = self
+                .staging
+                .with_file_name(format!(".{name}.old-{}", unique()));
+            register(&old);
+            if let Err(e) = fs::rename(&self.target, &old) {
+                unregister(&old);
+                return Err(io_err(&self.target)(e));
+            }
             Some(old)
         } else {
             None
         };
-        fs::rename(&self.staging, &self.target).map_err(io_err(&self.target))?;
-        self.committed = true;
-        if let Some(old) = old {
-            fs::remove_dir_all(&old).map_err(io_err(&old))?;
+        if let Err(e) = fs::rename(&self.staging, &self.target) {
+            if let Some(old) = &old {
+                if fs::rename(old, &self.target).is_ok() {
+                    unregister(old);
+                }
+            }
+            return Err(io_err(&self.target)(e));
         }
-        Ok(self.target.clone())
+        self.committed = true;
+        unregister(&self.staging);
+        if let Some(old) = old {
+            let r = fs::remove_dir_all(&old);
+            unregister(&old);
+            r.map_err(io_err(&old))?;
+        }
+        Ok(self.shown.clone())
     }
 }
 
@@ -122,7 +380,9 @@ impl Drop for StagedDir {
     fn drop(&mut self) {
         if !self.committed {
             let _ = fs::remove_dir_all(&self.staging);
+            unregister(&self.staging);
         }
+        // The lock is released after this, when the field `_lock` is dropped.
     }
 }
 
@@ -306,6 +566,143 @@ mod tests {
             Err(OutputError::Foreign(_))
         ));
         assert!(foreign.join("thesis.tex").exists());
+    }
+
+    /// Hidden entries `.out.*` beside `out` in `base`.
+    fn hidden(base: &Path) -> Vec<String> {
+        fs::read_dir(base)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(".out."))
+            .collect()
+    }
+
+    /// Issue 17.2: every writer used the backup name `.NAME.old`; after one collision the
+    /// backup stayed and every later commit into that target failed. Now each commit either
+    /// succeeds or is refused as "in use", the target is always one complete output and no
+    /// hidden `.out.*` entry is left.
+    #[test]
+    fn racing_commits_into_one_target_succeed_or_are_in_use_and_leave_nothing() {
+        let base = tmp("race");
+        let target = base.join("out");
+        let (mut ok, mut busy) = (0, 0);
+        for round in 0..20 {
+            let results: Vec<Result<PathBuf, OutputError>> = std::thread::scope(|s| {
+                let hs: Vec<_> = (0..4)
+                    .map(|t| {
+                        let target = &target;
+                        s.spawn(move || {
+                            let st = StagedDir::create(target)?;
+                            let tag = format!("{round}-{t}");
+                            fs::write(st.file("a.txt"), &tag).unwrap();
+                            fs::write(st.file("b.txt"), &tag).unwrap();
+                            st.commit()
+                        })
+                    })
+                    .collect();
+                hs.into_iter().map(|h| h.join().unwrap()).collect()
+            });
+            for r in results {
+                match r {
+                    Ok(_) => ok += 1,
+                    Err(e @ OutputError::InUse { .. }) => {
+                        assert!(e.to_string().contains("in use"), "{e}");
+                        busy += 1;
+                    }
+                    Err(e) => panic!("round {round}: {e}"),
+                }
+            }
+            let a = fs::read_to_string(target.join("a.txt")).unwrap();
+            assert_eq!(fs::read_to_string(target.join("b.txt")).unwrap(), a);
+            assert!(target.join(MARKER).exists());
+            assert!(hidden(&base).is_empty(), "{:?}", hidden(&base));
+        }
+        assert!(ok >= 20, "{ok} commits, {busy} in use");
+        let _ = fs::remove_dir_all(base);
+    }
+
+    #[test]
+    fn lock_of_a_dead_process_is_broken_and_a_live_one_is_in_use() {
+        let base = tmp("lock");
+        fs::create_dir_all(&base).unwrap();
+        let target = base.join("out");
+        let lock = base.join(".out.lock");
+        // A live holder (this process).
+        fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
+        let e = StagedDir::create(&target).unwrap_err();
+        assert!(matches!(e, OutputError::InUse { .. }), "{e}");
+        assert!(e.to_string().contains(".out.lock"), "{e}");
+        if pid_alive(1) == Some(true) {
+            // A dead holder: a reaped child.
+            let mut c = std::process::Command::new("true").spawn().unwrap();
+            let dead = c.id();
+            c.wait().unwrap();
+            fs::write(&lock, format!("{dead}\n")).unwrap();
+            let st = StagedDir::create(&target).unwrap();
+            st.commit().unwrap();
+            assert!(!lock.exists());
+        }
+        let _ = fs::remove_dir_all(base);
+    }
+
+    /// Issue 17.10: a SIGKILL leaves `.NAME.partial-PID-…`; the next run into the same parent
+    /// removes it once PID is dead (and leaves live processes' and foreign entries alone).
+    #[test]
+    fn stale_staging_dirs_of_dead_processes_are_removed_by_the_next_run() {
+        if pid_alive(1) != Some(true) {
+            return;
+        }
+        let base = tmp("stale");
+        fs::create_dir_all(&base).unwrap();
+        let mut c = std::process::Command::new("true").spawn().unwrap();
+        let dead = c.id();
+        c.wait().unwrap();
+        let stale = base.join(format!(".other.partial-{dead}-0-1"));
+        let stale_old = base.join(format!(".out.old-{dead}-3-4"));
+        let live = base.join(".other.partial-1-0-1");
+        let mine = base.join(".notes.partial-x");
+        for d in [&stale, &stale_old, &live, &mine] {
+            fs::create_dir_all(d.join("sub")).unwrap();
+        }
+        StagedDir::create(&base.join("out"))
+            .unwrap()
+            .commit()
+            .unwrap();
+        assert!(!stale.exists() && !stale_old.exists());
+        assert!(live.exists() && mine.exists());
+        let _ = fs::remove_dir_all(base);
+    }
+
+    /// Issue 17.5: `--out` that is a symbolic link was replaced by a directory (the link was
+    /// lost). The rule: write through the link.
+    #[cfg(unix)]
+    #[test]
+    fn symlinked_target_is_written_through_and_the_link_kept() {
+        let base = tmp("link");
+        let real = base.join("real");
+        fs::create_dir_all(&real).unwrap();
+        let link = base.join("out");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        for tag in ["1", "2"] {
+            let st = StagedDir::create(&link).unwrap();
+            fs::write(st.file("a.txt"), tag).unwrap();
+            assert_eq!(st.commit().unwrap(), link);
+            assert!(fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink());
+            assert_eq!(fs::read_to_string(real.join("a.txt")).unwrap(), tag);
+        }
+        let _ = fs::remove_dir_all(base);
+    }
+
+    #[test]
+    fn owner_pid_reads_staging_and_backup_names_only() {
+        assert_eq!(owner_pid(".out.partial-12-3-4"), Some(12));
+        assert_eq!(owner_pid(".a.b.old-7-0-1"), Some(7));
+        assert_eq!(owner_pid("out.partial-12-3-4"), None);
+        assert_eq!(owner_pid(".out.partial-12"), None);
+        assert_eq!(owner_pid(".out.lock"), None);
     }
 
     #[test]

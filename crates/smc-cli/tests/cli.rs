@@ -832,3 +832,144 @@ fn progress_bar_on_long_runs_only_and_not_with_quiet() {
         "no summary line:\n{short}"
     );
 }
+
+/// Hidden `.NAME.*` entries (staging directories, backups, locks) in `dir`.
+fn hidden_of(dir: &Path, name: &str) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&format!(".{name}.")))
+        .collect()
+}
+
+/// Issue 17.2: three `smc run` racing into one `--out` used one backup name `.NAME.old`; after
+/// a collision the backup stayed and every later run into that path failed. Now each run
+/// succeeds or says the directory is in use, the result is a complete run and nothing hidden
+/// is left.
+#[test]
+fn racing_runs_into_one_out_succeed_or_say_in_use_and_leave_no_backup() {
+    let tmp = Scratch::new("race");
+    let out = tmp.join("out");
+    let f = common::scenario_dir().join("duffing.toml");
+    let args = [
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-figures",
+        "--t-final",
+        "0.05",
+    ];
+    let mut ok = 0;
+    for round in 0..8 {
+        let children: Vec<_> = (0..3)
+            .map(|_| {
+                std::process::Command::new(common::SMC)
+                    .args(args)
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            match code(&o) {
+                Some(0) => ok += 1,
+                _ => assert!(
+                    stderr(&o).contains("in use"),
+                    "round {round}: {}",
+                    stderr(&o)
+                ),
+            }
+        }
+        for file in ["trajectory.csv", "metrics.json", ".smc-output"] {
+            assert!(out.join(file).exists(), "round {round}: no {file}");
+        }
+        assert!(
+            hidden_of(&tmp.join(""), "out").is_empty(),
+            "round {round}: {:?}",
+            hidden_of(&tmp.join(""), "out")
+        );
+    }
+    assert!(ok >= 8, "{ok}");
+    // After the races a plain run still works.
+    let o = smc_s(&args);
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+}
+
+/// Issue 17.5: `--out` that is a symbolic link was replaced by a directory. Rule: `smc run`
+/// writes through the link; the link stays.
+#[cfg(unix)]
+#[test]
+fn out_that_is_a_symlink_is_written_through_and_kept() {
+    let tmp = Scratch::new("symlink");
+    let real = tmp.join("real");
+    std::fs::create_dir_all(&real).unwrap();
+    let link = tmp.join("link");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let f = common::scenario_dir().join("duffing.toml");
+    for _ in 0..2 {
+        let o = smc_s(&[
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            link.to_str().unwrap(),
+            "--quiet",
+            "--no-figures",
+            "--t-final",
+            "0.05",
+        ]);
+        assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+        let md = std::fs::symlink_metadata(&link).unwrap();
+        assert!(md.file_type().is_symlink(), "the link was replaced");
+        assert!(real.join("trajectory.csv").exists());
+    }
+    assert!(hidden_of(&tmp.join(""), "real").is_empty());
+}
+
+/// Issue 17.10: SIGINT/SIGTERM during `smc run` left `.out.partial-*` behind. The handlers
+/// remove the staging directory and the lock before exiting 128 + signal.
+#[cfg(target_os = "linux")]
+#[test]
+fn interrupted_run_leaves_no_staging_directory() {
+    let tmp = Scratch::new("sigint");
+    let f = common::scenario_dir().join("duffing.toml");
+    for (sig, code_want) in [("INT", 130), ("TERM", 143)] {
+        let out = tmp.join("out");
+        let mut c = std::process::Command::new(common::SMC)
+            .args([
+                "run",
+                f.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--no-figures",
+                "--t-final",
+                "1000",
+            ])
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        while hidden_of(&tmp.join(""), "out")
+            .iter()
+            .all(|n| !n.contains("partial"))
+        {
+            assert!(t0.elapsed().as_secs() < 60, "no staging directory appeared");
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        let k = std::process::Command::new("kill")
+            .args([&format!("-{sig}"), &c.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(k.success());
+        let st = c.wait().unwrap();
+        assert_eq!(st.code(), Some(code_want), "SIG{sig}: {st:?}");
+        assert!(
+            hidden_of(&tmp.join(""), "out").is_empty(),
+            "SIG{sig}: {:?}",
+            hidden_of(&tmp.join(""), "out")
+        );
+        assert!(!out.exists());
+    }
+}

@@ -667,3 +667,274 @@ fn sigkilled_sweep_resumes_to_the_uninterrupted_result() {
     assert_eq!(read(&killed, "summary.json"), read(&whole, "summary.json"));
     let _ = fs::remove_dir_all(dir);
 }
+
+fn resume(runs: u64, seed: u64) -> SweepOptions {
+    SweepOptions {
+        resume: true,
+        ..opts(runs, seed)
+    }
+}
+
+/// Issue 17.1: `--t-final 0.2` then `--resume` without it (or a merge of shards of different
+/// horizons) pooled 0.2 s and 1 s runs into one success rate; the text hash could not see it.
+#[test]
+fn resume_or_merge_across_another_t_final_is_refused_naming_the_horizon() {
+    let long = load(&duffing(FULL));
+    let mut short = load(&duffing(FULL));
+    scenario::override_t_final(&mut short, 0.5).unwrap();
+    let d = tmp("tfinal");
+    run_sweep(&short, &opts(3, 1), &d).unwrap();
+    let e = run_sweep(&long, &resume(3, 1), &d).unwrap_err().to_string();
+    assert!(e.contains("t_final") && e.contains("0.5"), "{e}");
+    // Same horizon, another gain: the scenario differs, and the field is named.
+    let other = load(&duffing(FULL).replace("k1 = 15.0", "k1 = 16.0"));
+    let mut other_short = other.clone();
+    scenario::override_t_final(&mut other_short, 0.5).unwrap();
+    let e = run_sweep(&other_short, &resume(3, 1), &d)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("scenario") && e.contains("controller"), "{e}");
+    // Shards of one sweep run with different --t-final are not merged.
+    let (s0, s1) = (tmp("tfinal-s0"), tmp("tfinal-s1"));
+    let shard = |k| SweepOptions {
+        shard: Some((k, 2)),
+        ..opts(4, 1)
+    };
+    run_sweep(&short, &shard(0), &s0).unwrap();
+    run_sweep(&long, &shard(1), &s1).unwrap();
+    let m = tmp("tfinal-m");
+    let e = merge(&[s0.clone(), s1.clone()], &m, false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("t_final"), "{e}");
+    assert!(!m.join("runs.csv").exists());
+    // The same horizon resumes as before.
+    run_sweep(&short, &resume(3, 1), &d).unwrap();
+    for x in [d, s0, s1, m] {
+        let _ = fs::remove_dir_all(x);
+    }
+}
+
+/// Issue 17.1: a manifest of an older version has no effective identity; it is refused with a
+/// clear message rather than trusted.
+#[test]
+fn old_manifest_without_effective_identity_is_refused_clearly() {
+    let sc = load(&duffing(FULL));
+    let d = tmp("legacy");
+    run_sweep(&sc, &opts(2, 1), &d).unwrap();
+    let man: serde_json::Value = serde_json::from_str(&read(&d, "sweep.json")).unwrap();
+    let mut old = serde_json::Map::new();
+    for k in [
+        "scenario",
+        "scenario_hash",
+        "seed",
+        "runs",
+        "shard",
+        "header",
+        "success_norm",
+    ] {
+        old.insert(k.to_string(), man[k].clone());
+    }
+    fs::write(
+        d.join("sweep.json"),
+        serde_json::to_string_pretty(&old).unwrap(),
+    )
+    .unwrap();
+    let e = run_sweep(&sc, &resume(2, 1), &d).unwrap_err().to_string();
+    assert!(e.contains("older smc"), "{e}");
+    let e = merge(std::slice::from_ref(&d), &tmp("legacy-m"), false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("older smc"), "{e}");
+    let _ = fs::remove_dir_all(d);
+}
+
+/// An interrupted sweep: the manifest of a full one and a journal with the given body.
+fn cut_sweep(name: &str, runs: u64, body: impl Fn(&[&str]) -> String) -> (PathBuf, String) {
+    let sc = load(&duffing(FULL));
+    let full = tmp(&format!("{name}-full"));
+    run_sweep(&sc, &opts(runs, 11), &full).unwrap();
+    let cut = tmp(name);
+    fs::create_dir_all(&cut).unwrap();
+    fs::copy(full.join("sweep.json"), cut.join("sweep.json")).unwrap();
+    let csv = read(&full, "runs.csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    fs::write(cut.join("runs.partial.csv"), body(&lines)).unwrap();
+    let _ = fs::remove_dir_all(full);
+    (cut, csv)
+}
+
+/// Issue 17.3: a torn last line got the next row appended onto it. Resume now truncates the
+/// journal to its last complete line before appending. Seen in the journal of a resume that
+/// fails after its runs (a directory where a figure must go).
+#[test]
+fn torn_journal_line_is_truncated_before_resume_appends() {
+    let (cut, csv) = cut_sweep("torn", 4, |l| {
+        format!("{}\n{}\n{}", l[0], l[2], &l[1][..l[1].len() / 2])
+    });
+    let j = cut.join("runs.partial.csv");
+    let sc = load(&duffing(FULL));
+    let cols = Columns::new(&sc, &spec_of(&sc));
+    // A resume refused at once (another seed) does not touch the journal.
+    let before = fs::read(&j).unwrap();
+    assert!(run_sweep(&sc, &resume(4, 12), &cut).is_err());
+    assert_eq!(fs::read(&j).unwrap(), before);
+    fs::create_dir_all(cut.join("histograms.svg")).unwrap();
+    let o = SweepOptions {
+        figures: true,
+        ..resume(4, 11)
+    };
+    assert!(run_sweep(&sc, &o, &cut).is_err());
+    let text = read(&cut, "runs.partial.csv");
+    assert!(text.ends_with('\n'), "{text}");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 5, "{text}");
+    for l in &lines[1..] {
+        let r = RunRow::parse(l, &cols);
+        assert_eq!(r.map(|r| r.to_line()).as_deref(), Some(*l), "glued: {l}");
+    }
+    fs::remove_dir_all(cut.join("histograms.svg")).unwrap();
+    let r = run_sweep(&sc, &resume(4, 11), &cut).unwrap();
+    assert_eq!((r.ran, r.skipped), (0, 4));
+    assert_eq!(read(&cut, "runs.csv"), csv);
+    assert!(!j.exists());
+    let _ = fs::remove_dir_all(cut);
+}
+
+/// Resume says which torn line it dropped.
+#[test]
+fn resume_names_the_torn_line_it_dropped() {
+    let (cut, csv) = cut_sweep("torn-note", 3, |l| {
+        format!("{}\n{}\n{}", l[0], l[2], &l[1][..3])
+    });
+    let sc = load(&duffing(FULL));
+    let r = run_sweep(&sc, &resume(3, 11), &cut).unwrap();
+    assert_eq!((r.ran, r.skipped), (2, 1));
+    assert!(
+        r.notes.iter().any(|n| n.contains("runs.partial.csv:3")),
+        "{:?}",
+        r.notes
+    );
+    assert_eq!(read(&cut, "runs.csv"), csv);
+    let _ = fs::remove_dir_all(cut);
+}
+
+/// Issue 17.3: a garbled complete line (a torn row with the next one glued on, as older
+/// versions wrote) was skipped or even accepted; resume and merge now refuse it, naming file
+/// and line. Merge also refuses a torn last line instead of silently dropping it.
+#[test]
+fn garbled_or_torn_journal_lines_are_refused_with_file_and_line() {
+    let (glued, _) = cut_sweep("glued", 4, |l| {
+        // Row 1 torn inside its reason field, row 3 glued onto it: parses, but is not a row.
+        let torn = &l[2][..l[2].len() - 1];
+        format!("{}\n{}\n{torn}{}\n", l[0], l[1], l[4])
+    });
+    let sc = load(&duffing(FULL));
+    let e = run_sweep(&sc, &resume(4, 11), &glued)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("runs.partial.csv:3"), "{e}");
+    let e = merge(std::slice::from_ref(&glued), &tmp("glued-m"), false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("runs.partial.csv:3"), "{e}");
+    let (torn, _) = cut_sweep("torn-merge", 4, |l| {
+        format!("{}\n{}\n{}", l[0], l[2], &l[1][..5])
+    });
+    let m = tmp("torn-merge-m");
+    let e = merge(std::slice::from_ref(&torn), &m, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("runs.partial.csv:3") && e.contains("torn"),
+        "{e}"
+    );
+    for d in [glued, torn, m, tmp("glued-m")] {
+        let _ = fs::remove_dir_all(d);
+    }
+}
+
+/// Issue 17.4: `--resume` with another `--runs` rewrote the manifest and reported more runs
+/// recorded than requested. Rule: a larger --runs extends the sweep, a smaller one is refused.
+#[test]
+fn resume_with_more_runs_extends_and_with_fewer_is_refused() {
+    let sc = load(&duffing(FULL));
+    let (d, whole) = (tmp("extend"), tmp("extend-whole"));
+    run_sweep(&sc, &opts(3, 5), &d).unwrap();
+    run_sweep(&sc, &opts(5, 5), &whole).unwrap();
+    let r = run_sweep(&sc, &resume(5, 5), &d).unwrap();
+    assert_eq!((r.ran, r.skipped), (2, 3));
+    assert_eq!((r.summary.runs_requested, r.summary.runs_recorded), (5, 5));
+    assert_eq!(read(&d, "runs.csv"), read(&whole, "runs.csv"));
+    assert_eq!(read(&d, "summary.json"), read(&whole, "summary.json"));
+    assert_eq!(read(&d, "sweep.json"), read(&whole, "sweep.json"));
+    let before = read(&d, "sweep.json");
+    let e = run_sweep(&sc, &resume(2, 5), &d).unwrap_err().to_string();
+    assert!(e.contains("extend") && e.contains("--runs 2"), "{e}");
+    assert_eq!(read(&d, "sweep.json"), before);
+    for x in [d, whole] {
+        let _ = fs::remove_dir_all(x);
+    }
+}
+
+/// Issues 17.8 and 17.11: `--runs 1e9` built an 8 GB index list before the first run, and
+/// `--runs 0` or a nominal scenario that cannot be built became "0/N succeeded", exit 0.
+/// All are exit 2 before any run, with nothing written.
+#[test]
+fn absurd_or_zero_runs_and_unbuildable_nominal_exit_2_before_any_run() {
+    let dir = tmp("bad-runs");
+    fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("d.toml");
+    fs::write(&file, duffing(FULL)).unwrap();
+    let smc = env!("CARGO_BIN_EXE_smc");
+    let o = dir.join("o");
+    let sweep = |f: &Path, runs: &str| {
+        let t0 = std::time::Instant::now();
+        let out = Command::new(smc)
+            .args(["sweep", f.to_str().unwrap(), "--runs", runs, "--quiet"])
+            .arg("--out")
+            .arg(&o)
+            .output()
+            .unwrap();
+        (out, t0.elapsed())
+    };
+    for runs in ["0", "1000000000", "18446744073709551615"] {
+        let (out, took) = sweep(&file, runs);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--runs {runs}: {err}");
+        assert!(err.contains("--runs"), "{err}");
+        assert!(took.as_secs() < 10, "{took:?}");
+        assert!(!o.exists());
+    }
+    // A scenario that parses but whose nominal build fails (from tests/bad).
+    let bad = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad");
+    let unbuildable = fs::read_dir(&bad)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .find(|p| scenario::load(p).is_ok_and(|sc| smc_scenario::build::build(&sc).is_err()))
+        .expect("a tests/bad scenario that fails only at build");
+    let (out, _) = sweep(&unbuildable, "3");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}: {}",
+        unbuildable.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!o.exists());
+    let _ = fs::remove_dir_all(dir);
+}
+
+#[test]
+fn shard_len_counts_the_shard_arithmetically() {
+    for runs in 0..20 {
+        for n in 1..6 {
+            for k in 0..n {
+                let want = (0..runs).filter(|i| i % n == k).count() as u64;
+                assert_eq!(smc_cli::sweep::shard_len(runs, k, n), want);
+            }
+        }
+    }
+    assert_eq!(smc_cli::sweep::shard_len(u64::MAX, 0, 1), u64::MAX);
+}

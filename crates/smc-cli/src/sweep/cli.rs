@@ -50,6 +50,9 @@ pub fn describe(s: &Summary) -> String {
 }
 
 /// `smc sweep`. Exit code 0 when every run of the shard has a row (failed runs are results).
+///
+/// The nominal scenario (no draw applied) is built once before any run: a scenario that
+/// cannot be built is bad input (a `ScenarioError`, exit code 2), not N failed rows.
 pub fn sweep(
     path: &Path,
     out: &Path,
@@ -57,7 +60,11 @@ pub fn sweep(
     t_final: Option<f64>,
 ) -> anyhow::Result<u8> {
     let sc = commands::load(path, t_final)?;
+    smc_scenario::build::build(&sc)?;
     let rep = run_sweep(&sc, opts, out)?;
+    for n in &rep.notes {
+        eprintln!("note: {n}");
+    }
     if !opts.quiet {
         eprintln!(
             "{}\n  {} runs simulated, {} already done → {}",

@@ -14,16 +14,33 @@
 //!   renamed), then `summary.json` and the figures are written and the journal is removed.
 //! * A run that faults or cannot be built is a failed row with its reason; the sweep goes on.
 //!
-//! Files of `DIR`: `sweep.json` (manifest: scenario, hash of its text, seed, runs, shard,
-//! header), `runs.csv`, `summary.json`, `histograms.{svg,png}`, `scatter.{svg,png}`,
-//! `scenario.toml` (a copy).
+//! * A sweep is identified by its *effective* scenario ([`smc_scenario::sweep::identity`]:
+//!   every override such as `--t-final` applied, the file's text and comments left out), its
+//!   seed, its shard and its `runs.csv` header. `--resume` and [`merge`] refuse directories that
+//!   differ in any of these and name what differs (the horizon `t_final` in clear). A manifest
+//!   written before the effective identity was recorded cannot be checked and is refused.
+//! * Runs rule of `--resume`: a larger `--runs` *extends* the sweep (indices `old..new` are
+//!   added; run `i` does not depend on N, so the first `old` rows stay valid), a smaller one is
+//!   refused ([`SweepError::FewerRuns`]). The summary always counts the runs of the manifest's
+//!   `runs` only, so `runs_recorded <= runs_requested`.
+//! * The journal is written one whole line (row and newline) per `write_all`. A last line
+//!   without its newline is torn (a full disk, a kill mid-write): `--resume` truncates the
+//!   journal to its last complete line (and says so), [`merge`] refuses it naming file and
+//!   line. A complete line that is not a row written by this sweep (it does not parse back to
+//!   itself) is refused by both, naming file and line.
+//! * At most [`MAX_RUNS`] runs; the shard's indices are iterated arithmetically (only the set of
+//!   finished indices read from the journal is held in memory).
+//!
+//! Files of `DIR`: `sweep.json` (manifest: scenario, hash of its text, effective identity,
+//! seed, runs, shard, header), `runs.csv`, `summary.json`, `histograms.{svg,png}`,
+//! `scatter.{svg,png}`, `scenario.toml` (a copy).
 
 pub mod cli;
 pub mod figures;
 
-use std::collections::BTreeMap;
-use std::fs::{self, File, OpenOptions};
-use std::io::{self, BufRead, BufReader, Write};
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs::{self, OpenOptions};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
@@ -35,6 +52,7 @@ use serde::{Deserialize, Serialize};
 use smc_scenario::Scenario;
 
 use smc_scenario::spec::SweepSpec;
+use smc_scenario::sweep::identity::{differing_sections, identity};
 use smc_scenario::sweep::{guarded_run, summarize, Columns, RunRow, Summary};
 
 /// Errors of a sweep or a merge (not bad scenario input, which is a `ScenarioError`).
@@ -91,12 +109,74 @@ pub enum SweepError {
         /// What is wrong.
         message: String,
     },
-    /// The shard or run count is out of range.
+    /// The shard or run count is out of range (bad command line: exit code 2).
     #[error("{0}")]
     Options(String),
+    /// A manifest written before sweeps recorded their effective scenario: what it ran (its
+    /// horizon after `--t-final`, …) is unknown, so it is neither resumed nor merged.
+    #[error("{}: written by an older smc that did not record the effective scenario (horizon t_final and other overrides), so it cannot be checked against this sweep; rerun the sweep into a new --out", path.display())]
+    Legacy {
+        /// The `sweep.json`.
+        path: PathBuf,
+    },
+    /// The effective scenarios differ (same horizon, other fields).
+    #[error("{}: the effective scenario (every override applied) differs from the sweep's in: {sections}; only runs of one scenario can be resumed or merged", dir.display())]
+    ScenarioDiffers {
+        /// The directory.
+        dir: PathBuf,
+        /// The differing fields of the scenario, comma-separated.
+        sections: String,
+    },
+    /// `--resume` with fewer runs than the sweep has (a larger `--runs` extends it).
+    #[error("{}: holds a sweep of {recorded} runs; --resume may extend it (--runs >= {recorded}) but not shrink it (--runs {requested}); choose another --out for a smaller sweep", dir.display())]
+    FewerRuns {
+        /// The directory.
+        dir: PathBuf,
+        /// Runs of the existing manifest.
+        recorded: u64,
+        /// The `--runs` given.
+        requested: u64,
+    },
+    /// The last line of a journal lacks its newline: a write was interrupted.
+    #[error("{}:{line}: torn last line (no newline: a write was interrupted); run `smc sweep ... --resume` on that directory to drop it, or delete the line", path.display())]
+    Torn {
+        /// The file.
+        path: PathBuf,
+        /// Its 1-based line number.
+        line: usize,
+    },
+    /// A complete line of a journal or `runs.csv` that is not a row of this sweep.
+    #[error("{}:{line}: not a complete row of this sweep (garbled by an interrupted write?); delete that line (the run is then recomputed by --resume)", path.display())]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// Its 1-based line number.
+        line: usize,
+    },
     /// Figure rendering failed.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+}
+
+impl SweepError {
+    /// True for errors of the command line itself (exit code 2): a bad `--runs`/`--shard`.
+    pub fn is_usage(&self) -> bool {
+        matches!(self, Self::Options(_) | Self::FewerRuns { .. })
+    }
+}
+
+/// Most runs a sweep may have. Every row is held in memory when `runs.csv` is sorted and
+/// summarised (about half a kilobyte each: 5 GB at this bound), and at a millisecond or more
+/// per simulated run a sweep this large is already hours of CPU time; a larger count is a typo.
+pub const MAX_RUNS: u64 = 10_000_000;
+
+/// Number of indices `i < runs` with `i ≡ k (mod n)` (n ≥ 1).
+pub fn shard_len(runs: u64, k: u64, n: u64) -> u64 {
+    if k >= runs {
+        0
+    } else {
+        (runs - k - 1) / n + 1
+    }
 }
 
 fn io_err(path: &Path) -> impl Fn(io::Error) -> SweepError + '_ {
@@ -155,21 +235,23 @@ pub struct Manifest {
     pub runs: u64,
     /// `K/N` or null.
     pub shard: Option<String>,
+    /// [`smc_scenario::sweep::Identity::hash`] of the effective scenario (null in manifests
+    /// of older versions, which are refused).
+    #[serde(default)]
+    pub effective_hash: Option<String>,
+    /// The effective horizon `simulation.t_final` (s), after `--t-final`.
+    #[serde(default)]
+    pub t_final: Option<f64>,
+    /// Hash of each field of the effective scenario, to name what differs.
+    #[serde(default)]
+    pub sections: BTreeMap<String, String>,
     /// The `runs.csv` header.
     pub header: String,
     /// ‖z‖ threshold of success.
     pub success_norm: f64,
 }
 
-/// FNV-1a 64-bit hash of a text, as 16 hex digits.
-pub fn fnv1a(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
+pub use smc_scenario::sweep::identity::fnv1a;
 
 /// The sweep spec of a scenario (its `[sweep]` table or the default: nothing random).
 pub fn spec_of(sc: &Scenario) -> SweepSpec {
@@ -187,37 +269,77 @@ pub struct SweepReport {
     pub skipped: u64,
     /// The summary written.
     pub summary: Summary,
+    /// Repairs made on the way (a torn journal line dropped), one sentence each.
+    pub notes: Vec<String>,
 }
 
 const JOURNAL: &str = "runs.partial.csv";
 
-/// Reads the rows of a CSV file with layout `cols` (missing file: none). Lines that do not
-/// parse (a torn last line after a kill) are skipped.
-fn read_rows(path: &Path, cols: &Columns) -> Result<Vec<RunRow>, SweepError> {
-    let f = match File::open(path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
+/// What [`read_rows`] does with a torn last line (no newline).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TornLine {
+    /// Truncate the file to its last complete line (resume).
+    Repair,
+    /// Fail with [`SweepError::Torn`] (merge, and `runs.csv`, which is written atomically).
+    Refuse,
+}
+
+/// Reads the rows of a CSV file with layout `cols` (missing file: none). A torn last line is
+/// repaired (the file truncated after its last newline; its line number returned) or refused
+/// as `torn` says; every complete line after the header must be a row that prints back to
+/// itself, otherwise [`SweepError::Corrupt`] names it.
+fn read_rows(
+    path: &Path,
+    cols: &Columns,
+    torn: TornLine,
+) -> Result<(Vec<RunRow>, Option<usize>), SweepError> {
+    let bytes = match fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok((Vec::new(), None)),
         Err(e) => return Err(io_err(path)(e)),
     };
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+    let mut dropped = None;
+    if complete < bytes.len() {
+        let line = bytes[..complete].iter().filter(|&&b| b == b'\n').count() + 1;
+        if torn == TornLine::Refuse {
+            return Err(SweepError::Torn {
+                path: path.to_path_buf(),
+                line,
+            });
+        }
+        OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|f| f.set_len(complete as u64))
+            .map_err(io_err(path))?;
+        dropped = Some(line);
+    }
+    let text = String::from_utf8_lossy(&bytes[..complete]);
     let mut rows = Vec::new();
-    for (k, line) in BufReader::new(f).lines().enumerate() {
-        let line = line.map_err(io_err(path))?;
+    for (k, line) in text.split_terminator('\n').enumerate() {
         if k == 0 {
             if line != cols.header() {
                 return Err(SweepError::Mismatch {
                     dir: path.to_path_buf(),
                     what: "runs.csv header",
                     expected: cols.header(),
-                    found: line,
+                    found: line.to_string(),
                 });
             }
             continue;
         }
-        if let Some(r) = RunRow::parse(&line, cols) {
-            rows.push(r);
+        match RunRow::parse(line, cols) {
+            Some(r) if r.to_line() == line => rows.push(r),
+            _ => {
+                return Err(SweepError::Corrupt {
+                    path: path.to_path_buf(),
+                    line: k + 1,
+                })
+            }
         }
     }
-    Ok(rows)
+    Ok((rows, dropped))
 }
 
 fn write_atomic(path: &Path, text: &str) -> Result<(), SweepError> {
@@ -259,6 +381,43 @@ fn check_same(
     }
 }
 
+/// Checks that the manifest `found` (in `dir`) is of the same effective scenario as `want`:
+/// the horizon first (named in clear), then the rest of the scenario (the differing fields
+/// named), then the seed and the header. Old manifests without an identity are refused.
+fn check_identity(dir: &Path, want: &Manifest, found: &Manifest) -> Result<(), SweepError> {
+    let (Some(w), Some(f), Some(wt), Some(ft)) = (
+        &want.effective_hash,
+        &found.effective_hash,
+        want.t_final,
+        found.t_final,
+    ) else {
+        return Err(SweepError::Legacy {
+            path: dir.join("sweep.json"),
+        });
+    };
+    if wt.to_bits() != ft.to_bits() {
+        return Err(SweepError::Mismatch {
+            dir: dir.to_path_buf(),
+            what: "horizon t_final (s, after --t-final)",
+            expected: format!("{wt}"),
+            found: format!("{ft}"),
+        });
+    }
+    if w != f {
+        let d = differing_sections(&want.sections, &found.sections);
+        return Err(SweepError::ScenarioDiffers {
+            dir: dir.to_path_buf(),
+            sections: if d.is_empty() {
+                "(unknown fields)".to_string()
+            } else {
+                d.join(", ")
+            },
+        });
+    }
+    check_same(dir, "seed", want.seed, found.seed)?;
+    check_same(dir, "runs.csv header", &want.header, &found.header)
+}
+
 /// Sorts rows by index, keeps the first of duplicates, writes `runs.csv`, `summary.json` and
 /// (optionally) the figures; returns the summary.
 fn finish(
@@ -268,6 +427,8 @@ fn finish(
     mut rows: Vec<RunRow>,
     figures: bool,
 ) -> Result<Summary, SweepError> {
+    // Only runs of this sweep count: `runs_recorded` never exceeds `runs_requested`.
+    rows.retain(|r| r.index < man.runs);
     rows.sort_by_key(|r| r.index);
     rows.dedup_by_key(|r| r.index);
     let mut text = cols.header();
@@ -297,9 +458,19 @@ fn finish(
 }
 
 /// Runs (or resumes) a sweep of `sc` into `out`.
+///
+/// Refused before any run (as [`SweepError::Options`]): `runs` of 0 or above [`MAX_RUNS`], a
+/// shard with `K >= N`. With `resume`, the directory must hold the same sweep (see the module
+/// docs) with at most `runs` runs: a larger `runs` extends it.
 pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepReport, SweepError> {
     if o.runs == 0 {
         return Err(SweepError::Options("--runs must be >= 1".into()));
+    }
+    if o.runs > MAX_RUNS {
+        return Err(SweepError::Options(format!(
+            "--runs {} is more than the {MAX_RUNS} runs a sweep may have (every row is held in memory to write runs.csv); split the study into several sweeps",
+            o.runs
+        )));
     }
     if let Some((k, n)) = o.shard {
         if n == 0 || k >= n {
@@ -310,12 +481,16 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
     }
     let spec = spec_of(sc);
     let cols = Columns::new(sc, &spec);
+    let id = identity(sc);
     let man = Manifest {
         scenario: sc.name.clone(),
         scenario_hash: fnv1a(&sc.source.text),
         seed: o.seed,
         runs: o.runs,
         shard: o.shard.map(|(k, n)| format!("{k}/{n}")),
+        effective_hash: Some(id.hash),
+        t_final: Some(id.t_final),
+        sections: id.sections,
         header: cols.header(),
         success_norm: spec.success_norm,
     };
@@ -324,7 +499,9 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
     } else {
         None
     };
+    let jpath = out.join(JOURNAL);
     let mut done: Vec<RunRow> = Vec::new();
+    let mut notes = Vec::new();
     match existing {
         Some(old) => {
             if !o.resume {
@@ -332,22 +509,29 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
                     dir: out.to_path_buf(),
                 });
             }
-            check_same(
-                out,
-                "scenario text (hash)",
-                &man.scenario_hash,
-                &old.scenario_hash,
-            )?;
-            check_same(out, "seed", man.seed, old.seed)?;
+            check_identity(out, &man, &old)?;
             check_same(
                 out,
                 "shard",
                 man.shard.as_deref().unwrap_or("none"),
                 old.shard.as_deref().unwrap_or("none"),
             )?;
-            check_same(out, "runs.csv header", &man.header, &old.header)?;
-            done.extend(read_rows(&out.join("runs.csv"), &cols)?);
-            done.extend(read_rows(&out.join(JOURNAL), &cols)?);
+            if o.runs < old.runs {
+                return Err(SweepError::FewerRuns {
+                    dir: out.to_path_buf(),
+                    recorded: old.runs,
+                    requested: o.runs,
+                });
+            }
+            done.extend(read_rows(&out.join("runs.csv"), &cols, TornLine::Refuse)?.0);
+            let (rows, dropped) = read_rows(&jpath, &cols, TornLine::Repair)?;
+            if let Some(line) = dropped {
+                notes.push(format!(
+                    "{}:{line}: dropped a torn last line (an interrupted write); that run is recomputed",
+                    jpath.display()
+                ));
+            }
+            done.extend(rows);
         }
         None => {
             if out.exists() {
@@ -368,35 +552,34 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
     write_atomic(&out.join("sweep.json"), &(man_text + "\n"))?;
     fs::write(out.join("scenario.toml"), &sc.source.text).map_err(io_err(out))?;
 
-    let finished: std::collections::BTreeSet<u64> = done.iter().map(|r| r.index).collect();
-    let todo: Vec<u64> = (0..o.runs)
-        .filter(|i| o.shard.is_none_or(|(k, n)| i % n == k))
-        .filter(|i| !finished.contains(i))
-        .collect();
-    let skipped = (0..o.runs)
-        .filter(|i| o.shard.is_none_or(|(k, n)| i % n == k))
-        .count() as u64
-        - todo.len() as u64;
+    // The shard's indices k, k + n, … < runs, iterated arithmetically: only the finished ones
+    // are held in memory.
+    let (k, n) = o.shard.unwrap_or((0, 1));
+    let finished: BTreeSet<u64> = done.iter().map(|r| r.index).collect();
+    let total = shard_len(o.runs, k, n);
+    let skipped = finished
+        .iter()
+        .filter(|&&i| i < o.runs && i % n == k)
+        .count() as u64;
 
-    // The journal: header once, then one flushed line per finished run.
-    let jpath = out.join(JOURNAL);
-    let fresh = !jpath.exists();
+    // The journal: header once, then one whole line (row and newline) per finished run.
+    let fresh = !fs::metadata(&jpath).is_ok_and(|m| m.len() > 0);
     let mut jfile = OpenOptions::new()
         .create(true)
         .append(true)
         .open(&jpath)
         .map_err(io_err(&jpath))?;
     if fresh {
-        writeln!(jfile, "{}", cols.header()).map_err(io_err(&jpath))?;
-        jfile.flush().map_err(io_err(&jpath))?;
+        jfile
+            .write_all(format!("{}\n", cols.header()).as_bytes())
+            .map_err(io_err(&jpath))?;
     }
     let journal = Mutex::new((jfile, None::<io::Error>));
 
     let bar = if o.quiet {
         ProgressBar::hidden()
     } else {
-        let b =
-            ProgressBar::with_draw_target(Some(todo.len() as u64), ProgressDrawTarget::stderr());
+        let b = ProgressBar::with_draw_target(Some(total - skipped), ProgressDrawTarget::stderr());
         if let Ok(st) = ProgressStyle::with_template(
             "{prefix} [{bar:40}] {pos}/{len} runs, {msg} ({elapsed}, ETA {eta})",
         ) {
@@ -407,18 +590,21 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
         b
     };
     let failed = AtomicU64::new(0);
-    let new_rows: Vec<RunRow> = todo
-        .par_iter()
-        .map(|&i| {
+    let new_rows: Vec<RunRow> = (0..total)
+        .into_par_iter()
+        .map(|j| k + j * n)
+        .filter(|i| !finished.contains(i))
+        .map(|i| {
             let row = guarded_run(sc, &spec, &cols, o.seed, i);
             if !row.success {
                 let f = failed.fetch_add(1, Ordering::Relaxed) + 1;
                 bar.set_message(format!("{f} failed"));
             }
             if let Ok(mut j) = journal.lock() {
-                let line = row.to_line();
-                let r = writeln!(j.0, "{line}").and_then(|()| j.0.flush());
-                if let Err(e) = r {
+                let mut line = row.to_line();
+                line.push('\n');
+                // One write of the whole line: a kill leaves at most one torn last line.
+                if let Err(e) = j.0.write_all(line.as_bytes()) {
                     j.1.get_or_insert(e);
                 }
             }
@@ -440,12 +626,14 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
         ran,
         skipped,
         summary,
+        notes,
     })
 }
 
 /// Merges sweep directories (shards of one sweep, or partial runs of it) into `out`: checks
-/// that they are the same sweep (scenario text, seed, runs, header), unions their rows
-/// (`runs.csv` and any unfinished journal), rejects conflicting duplicates and writes
+/// that they are the same sweep (effective scenario, horizon, seed, runs, header), unions their rows
+/// (`runs.csv` and any unfinished journal), rejects conflicting duplicates, refuses torn or
+/// garbled journal lines (naming file and line) and writes
 /// `runs.csv`, `summary.json`, `sweep.json` (shard null) and figures into `out`.
 pub fn merge(dirs: &[PathBuf], out: &Path, figures: bool) -> Result<Summary, SweepError> {
     let Some(first) = dirs.first() else {
@@ -467,20 +655,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path, figures: bool) -> Result<Summary, Swe
     let mut scenario_text = None;
     for d in dirs {
         let m = load(d)?;
-        check_same(
-            d,
-            "scenario text (hash)",
-            &m0.scenario_hash,
-            &m.scenario_hash,
-        )?;
-        check_same(d, "seed", m0.seed, m.seed)?;
+        check_identity(d, &m0, &m)?;
         check_same(d, "runs", m0.runs, m.runs)?;
-        check_same(d, "runs.csv header", &m0.header, &m.header)?;
         if scenario_text.is_none() {
             scenario_text = fs::read_to_string(d.join("scenario.toml")).ok();
         }
-        let mut rows = read_rows(&d.join("runs.csv"), &cols)?;
-        rows.extend(read_rows(&d.join(JOURNAL), &cols)?);
+        let mut rows = read_rows(&d.join("runs.csv"), &cols, TornLine::Refuse)?.0;
+        rows.extend(read_rows(&d.join(JOURNAL), &cols, TornLine::Refuse)?.0);
         for r in rows {
             match by_index.get(&r.index) {
                 Some((old, from)) if old.to_line() != r.to_line() => {

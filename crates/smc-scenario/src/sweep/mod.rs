@@ -10,11 +10,13 @@
 //! Journals, resuming and merging are file I/O and live in the application (`smc sweep`).
 
 pub mod draw;
+pub mod identity;
 pub mod one;
 pub mod summary;
 pub mod table;
 pub mod wrap;
 
+pub use identity::{identity, Identity};
 pub use one::{guarded_run, run_one};
 pub use summary::{summarize, wilson, Summary};
 pub use table::{Columns, RunRow};
