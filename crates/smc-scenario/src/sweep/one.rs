@@ -60,6 +60,19 @@ pub fn build_parts(nominal: &Scenario, truth: &Scenario, d: &Draw) -> Result<Par
     Ok((plant, controller))
 }
 
+/// An error and its chain of causes, `outer: inner: …` (a row's reason must say why, not only
+/// "simulation setup").
+pub fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
+}
+
 /// Runs index `index` of the sweep with master seed `master`. Never fails: a run that cannot
 /// be built or that stops on a fault is a row with `success = false` and its reason.
 pub fn run_one(sc: &Scenario, spec: &SweepSpec, cols: &Columns, master: u64, index: u64) -> RunRow {
@@ -84,7 +97,7 @@ pub fn run_one(sc: &Scenario, spec: &SweepSpec, cols: &Columns, master: u64, ind
     let out = match run::simulate(&truth, plant, controller, &opts, &mut |_| {}) {
         Ok(o) => o,
         Err(e) => {
-            row.reason = format!("setup: {e}");
+            row.reason = format!("setup: {}", with_causes(&e));
             return row;
         }
     };
