@@ -128,8 +128,7 @@ fn external_dimensions_are_checked() {
             Path::new("seam.toml"),
             &scenario(&format!("system = \"external\"\n{dims}"), ASTA),
         )
-        .err()
-        .expect("bad dimensions");
+        .expect_err("bad dimensions");
         assert_eq!(key_of(&e), key, "{e}");
     }
 }

@@ -112,10 +112,10 @@ pub(super) fn integrator(
     let integrator = match raw {
         None => IntegratorSpec::Rk4 { h: DEFAULT_H },
         Some(RawIntegrator::Euler { h }) => IntegratorSpec::Euler {
-            h: fixed_step(v, h, &simulation)?,
+            h: fixed_step(v, h, simulation)?,
         },
         Some(RawIntegrator::Rk4 { h }) => IntegratorSpec::Rk4 {
-            h: fixed_step(v, h, &simulation)?,
+            h: fixed_step(v, h, simulation)?,
         },
         Some(RawIntegrator::Dopri5 {
             rtol,
