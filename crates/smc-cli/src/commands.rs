@@ -40,8 +40,8 @@ pub fn run(
     let mut progress = Progress::new(&format!("{} {law}", sc.name), sc.simulation.t_final, quiet);
     let opts = smc_scenario::run::sim_options(&sc);
     let outcome = run::simulate(&sc, built.plant, built.controller, &opts, &mut progress)?;
-    let data = run::run_data(law, &outcome.record);
     let metrics = RunSummary::new(&sc, law, &outcome);
+    let data = crate::output::Trajectory::new(law, outcome.record);
     if !outcome.stop.is_completed() {
         // The staging directory is dropped (deleted): nothing that looks finished is left.
         anyhow::bail!(

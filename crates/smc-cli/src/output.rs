@@ -28,6 +28,7 @@ use std::sync::Mutex;
 
 use serde::Serialize;
 use smc_scenario::spec::csv_num;
+use smc_sim::Record;
 
 /// Name of the marker file that identifies a directory written by `smc`.
 pub const MARKER: &str = ".smc-output";
@@ -408,96 +409,85 @@ fn check_replaceable(target: &Path) -> Result<(), OutputError> {
     }
 }
 
-/// One run's trajectory on the output grid, flattened row by row (a copy of the simulator's
-/// record, in a form the writers and figures need).
-#[derive(Clone, Debug, Default)]
-pub struct RunData {
+/// One run's trajectory for the writers and figures: the simulator's own record (moved, not
+/// copied) and the label that names the run in legends.
+#[derive(Clone, Debug)]
+pub struct Trajectory {
     /// Label for legends (`paper-asta`, `sta`, …).
     pub label: String,
-    /// n.
-    pub n: usize,
-    /// m.
-    pub m: usize,
-    /// Memory labels (`sigma1`, …, `kappa_hat`).
-    pub memory_labels: Vec<String>,
-    /// Times.
-    pub t: Vec<f64>,
-    /// z rows (len·n).
-    pub z: Vec<f64>,
-    /// u rows (len·m).
-    pub u: Vec<f64>,
-    /// s rows (len·m).
-    pub s: Vec<f64>,
-    /// w rows (len·q).
-    pub w: Vec<f64>,
+    /// The record on the output grid.
+    pub record: Record,
 }
 
-impl RunData {
-    /// q, the number of memory components.
-    pub fn q(&self) -> usize {
-        self.memory_labels.len()
+impl Trajectory {
+    /// A labelled record.
+    pub fn new(label: &str, record: Record) -> Self {
+        Self {
+            label: label.to_string(),
+            record,
+        }
+    }
+    /// n.
+    pub fn n(&self) -> usize {
+        self.record.state_dim()
+    }
+    /// m.
+    pub fn m(&self) -> usize {
+        self.record.input_dim()
     }
     /// Number of rows.
     pub fn len(&self) -> usize {
-        self.t.len()
+        self.record.len()
     }
     /// True when there are no rows.
     pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
+        self.record.is_empty()
+    }
+    /// The grid times.
+    pub fn t(&self) -> &[f64] {
+        self.record.times()
     }
     /// Column `i` of z.
     pub fn z_col(&self, i: usize) -> Vec<f64> {
-        col(&self.z, self.n, i)
+        self.record.z_component(i).collect()
     }
     /// Column `i` of u.
     pub fn u_col(&self, i: usize) -> Vec<f64> {
-        col(&self.u, self.m, i)
+        self.record.u_component(i).collect()
     }
     /// Column `i` of s.
     pub fn s_col(&self, i: usize) -> Vec<f64> {
-        col(&self.s, self.m, i)
+        (0..self.len()).map(|k| self.record.s(k)[i]).collect()
     }
     /// The memory column labelled `label`, if any.
     pub fn w_col(&self, label: &str) -> Option<Vec<f64>> {
-        let i = self.memory_labels.iter().position(|l| l == label)?;
-        Some(col(&self.w, self.q(), i))
+        let i = self.record.memory_index(label)?;
+        Some(self.record.w_component(i).collect())
     }
     /// The CSV header: t, z1…zn, u1…um, s1…sm, memory labels.
     pub fn header(&self) -> Vec<String> {
         let mut h = vec!["t".to_string()];
-        h.extend((1..=self.n).map(|i| format!("z{i}")));
-        h.extend((1..=self.m).map(|i| format!("u{i}")));
-        h.extend((1..=self.m).map(|i| format!("s{i}")));
-        h.extend(self.memory_labels.iter().cloned());
+        h.extend((1..=self.n()).map(|i| format!("z{i}")));
+        h.extend((1..=self.m()).map(|i| format!("u{i}")));
+        h.extend((1..=self.m()).map(|i| format!("s{i}")));
+        h.extend((0..self.record.memory_dim()).map(|i| self.record.memory_name(i)));
         h
     }
 }
 
-fn col(data: &[f64], stride: usize, i: usize) -> Vec<f64> {
-    if stride == 0 {
-        return Vec::new();
-    }
-    data.chunks_exact(stride).map(|r| r[i]).collect()
-}
-
 /// Writes `trajectory.csv`: the header, then one row per output-grid time. Numbers use Rust's
 /// shortest round-trip formatting (parsing them back gives the same `f64`).
-pub fn write_csv(path: &Path, run: &RunData) -> Result<(), OutputError> {
+pub fn write_csv(path: &Path, run: &Trajectory) -> Result<(), OutputError> {
     let f = fs::File::create(path).map_err(io_err(path))?;
     let mut w = io::BufWriter::new(f);
-    let q = run.q();
+    let rec = &run.record;
     let mut line = run.header().join(",");
     line.push('\n');
     w.write_all(line.as_bytes()).map_err(io_err(path))?;
     for k in 0..run.len() {
         line.clear();
-        line.push_str(&csv_num(run.t[k]));
-        let rows: [&[f64]; 4] = [
-            &run.z[k * run.n..(k + 1) * run.n],
-            &run.u[k * run.m..(k + 1) * run.m],
-            &run.s[k * run.m..(k + 1) * run.m],
-            &run.w[k * q..(k + 1) * q],
-        ];
+        line.push_str(&csv_num(rec.t(k)));
+        let rows: [&[f64]; 4] = [rec.z(k), rec.u(k), rec.s(k), rec.w(k)];
         for x in rows.iter().flat_map(|r| r.iter()) {
             line.push(',');
             line.push_str(&csv_num(*x));
@@ -710,17 +700,26 @@ mod tests {
     fn csv_roundtrips_numbers() {
         let base = tmp("csv");
         fs::create_dir_all(&base).unwrap();
-        let run = RunData {
-            label: "x".into(),
-            n: 2,
-            m: 1,
-            memory_labels: vec!["sigma1".into(), "kappa_hat".into()],
-            t: vec![0.0, 0.1],
-            z: vec![1.0, -5.0, 0.1 + 0.2, 1e-300],
-            u: vec![3.5, -2.0],
-            s: vec![0.25, f64::MIN_POSITIVE],
-            w: vec![0.0, 1.0, -0.5, 1.125],
-        };
+        let labels = vec![
+            smc_core::StateLabel {
+                name: "sigma",
+                index: Some(1),
+            },
+            smc_core::StateLabel {
+                name: "kappa_hat",
+                index: None,
+            },
+        ];
+        let mut rec = Record::with_capacity(2, 2, 1, 2, labels);
+        rec.push(0.0, &[1.0, -5.0], &[3.5], &[0.25], &[0.0, 1.0]);
+        rec.push(
+            0.1,
+            &[0.1 + 0.2, 1e-300],
+            &[-2.0],
+            &[f64::MIN_POSITIVE],
+            &[-0.5, 1.125],
+        );
+        let run = Trajectory::new("x", rec);
         let p = base.join("t.csv");
         write_csv(&p, &run).unwrap();
         let text = fs::read_to_string(&p).unwrap();

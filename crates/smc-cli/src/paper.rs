@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use smc_core::{ControlOutput, Controller, Plant, StateLabel};
 
-use crate::output::{self, RunData, StagedDir};
+use crate::output::{self, StagedDir, Trajectory};
 use crate::plot::{self, Figure, Panel, Series};
 use smc_scenario::run::RunSummary;
 use smc_sim::metrics::SettleTime;
@@ -89,7 +89,7 @@ struct Example {
 
 /// A finished run.
 struct Done {
-    data: RunData,
+    data: Trajectory,
     metrics: RunSummary,
 }
 
@@ -163,8 +163,8 @@ fn simulate(sc: &Scenario, reference: Option<&Scenario>, label: &str) -> anyhow:
     let opts = smc_scenario::run::sim_options(sc);
     let mut quiet = Progress::new(label, sc.simulation.t_final, true);
     let outcome = run::simulate(sc, plant, built.controller, &opts, &mut quiet)?;
-    let data = run::run_data(label, &outcome.record);
     let metrics = RunSummary::new(sc, sc.controller.law(), &outcome);
+    let data = Trajectory::new(label, outcome.record);
     if !outcome.stop.is_completed() {
         anyhow::bail!(
             "{} ({}): run stopped: {}",
@@ -192,8 +192,8 @@ fn simulate_uncontrolled(sc: &Scenario, horizon: f64) -> anyhow::Result<Done> {
     let opts = smc_scenario::run::sim_options(&sc);
     let mut quiet = Progress::new("uncontrolled", horizon, true);
     let outcome = run::simulate(&sc, plant, ctrl, &opts, &mut quiet)?;
-    let data = run::run_data("uncontrolled", &outcome.record);
     let metrics = RunSummary::new(&sc, "uncontrolled", &outcome);
+    let data = Trajectory::new("uncontrolled", outcome.record);
     if !outcome.stop.is_completed() {
         anyhow::bail!("{}: run stopped: {}", sc.name, metrics.status);
     }
@@ -210,7 +210,7 @@ fn series(name: &str, x: &[f64], y: Vec<f64>, color: usize, width: u32) -> Serie
     }
 }
 
-fn time_panel(y_label: &str, runs: &[&Done], get: &dyn Fn(&RunData) -> Vec<f64>) -> Panel {
+fn time_panel(y_label: &str, runs: &[&Done], get: &dyn Fn(&Trajectory) -> Vec<f64>) -> Panel {
     Panel {
         caption: String::new(),
         x_label: "time t (s)".into(),
@@ -221,7 +221,7 @@ fn time_panel(y_label: &str, runs: &[&Done], get: &dyn Fn(&RunData) -> Vec<f64>)
             .map(|(j, r)| {
                 series(
                     &r.data.label,
-                    &r.data.t,
+                    r.data.t(),
                     get(&r.data),
                     j,
                     if j == 0 { 3 } else { 2 },
@@ -239,7 +239,7 @@ fn comparison_figure(
     title: &str,
     y_label: &str,
     runs: &[&Done],
-    get: &dyn Fn(&RunData) -> Vec<f64>,
+    get: &dyn Fn(&Trajectory) -> Vec<f64>,
 ) -> Figure {
     let full = time_panel(y_label, runs, get);
     let mut zoom = time_panel(y_label, runs, get);
@@ -271,15 +271,27 @@ fn example_figures(
     unc: &Done,
     runs: &[&Done],
 ) -> anyhow::Result<Vec<(String, String)>> {
-    let (n, m) = (unc.data.n, unc.data.m);
-    let mut out = Vec::new();
-    let mut k = ex.first_fig;
-    let mut push = |what: &str, caption: String, fig: Figure| -> anyhow::Result<()> {
-        let stem = fig_name(k, ex.key, what);
+    let mut figs = uncontrolled_figures(ex, unc);
+    figs.extend(comparison_figures(ex, runs, unc.data.n(), unc.data.m()));
+    figs.push(kappa_figure(ex, runs));
+    let mut out = Vec::with_capacity(figs.len());
+    for (k, (what, caption, fig)) in figs.into_iter().enumerate() {
+        let stem = fig_name(ex.first_fig + k, ex.key, &what);
         plot::render(&dir.join(&stem), &fig)?;
         out.push((stem, caption));
-        k += 1;
-        Ok(())
+    }
+    Ok(out)
+}
+
+/// One figure of an example before rendering: its name part, its caption, the figure.
+type PendingFigure = (String, String, Figure);
+
+/// Phase portrait and state trajectories of the uncontrolled system (Fig. 1–2, 8–9).
+fn uncontrolled_figures(ex: &Example, unc: &Done) -> Vec<PendingFigure> {
+    let n = unc.data.n();
+    let mut figs = Vec::new();
+    let mut push = |what: &str, caption: String, fig: Figure| {
+        figs.push((what.to_string(), caption, fig));
     };
     // Phase portrait of the uncontrolled system.
     let pairs: Vec<(usize, usize)> = if n == 3 {
@@ -287,7 +299,7 @@ fn example_figures(
     } else {
         vec![(0, 1)]
     };
-    let t_unc = unc.data.t.last().copied().unwrap_or(0.0);
+    let t_unc = unc.data.t().last().copied().unwrap_or(0.0);
     let panels = pairs
         .iter()
         .map(|&(a, b)| Panel {
@@ -323,14 +335,14 @@ fn example_figures(
             }
         ),
         f,
-    )?;
+    );
     // Uncontrolled trajectories.
     let panels = (0..n)
         .map(|i| Panel {
             caption: String::new(),
             x_label: "time t (s)".into(),
             y_label: format!("z{}", i + 1),
-            series: vec![series("", &unc.data.t, unc.data.z_col(i), 1, 1)],
+            series: vec![series("", unc.data.t(), unc.data.z_col(i), 1, 1)],
             x_is_time: true,
             y_range: None,
         })
@@ -349,7 +361,16 @@ fn example_figures(
             format!("State trajectories of the uncontrolled {} system", ex.title),
             panels,
         ),
-    )?;
+    );
+    figs
+}
+
+/// The controlled states, inputs and sliding variables of the three methods side by side.
+fn comparison_figures(ex: &Example, runs: &[&Done], n: usize, m: usize) -> Vec<PendingFigure> {
+    let mut figs = Vec::new();
+    let mut push = |what: &str, caption: String, fig: Figure| {
+        figs.push((what.to_string(), caption, fig));
+    };
     let vs = "compared with TSMC-LMI and SMC-NDO";
     for i in 0..n {
         push(
@@ -365,7 +386,7 @@ fn example_figures(
                 runs,
                 &|r| r.z_col(i),
             ),
-        )?;
+        );
     }
     for i in 0..m {
         let sym = if m == 1 {
@@ -382,7 +403,7 @@ fn example_figures(
                 runs,
                 &|r| r.u_col(i),
             ),
-        )?;
+        );
     }
     for i in 0..m {
         let sym = if m == 1 {
@@ -402,8 +423,13 @@ fn example_figures(
                 runs,
                 &|r| r.s_col(i),
             ),
-        )?;
+        );
     }
+    figs
+}
+
+/// The adaptive gain κ̂(t) of eq. (28) (the comparison methods have none).
+fn kappa_figure(ex: &Example, runs: &[&Done]) -> PendingFigure {
     let with_k: Vec<&Done> = runs
         .iter()
         .copied()
@@ -421,7 +447,7 @@ fn example_figures(
                         "{} (TSMC-LMI and SMC-NDO have no adaptive gain)",
                         r.data.label
                     ),
-                    &r.data.t,
+                    r.data.t(),
                     r.data.w_col("kappa_hat").unwrap_or_default(),
                     0,
                     3,
@@ -450,15 +476,14 @@ fn example_figures(
         vec![panel],
     );
     f.size = (1000, 420);
-    push(
-        "kappa_hat",
+    (
+        "kappa_hat".to_string(),
         format!(
             "Adaptive law κ̂(t), eq. (28), to control the {} system.",
             ex.title
         ),
         f,
-    )?;
-    Ok(out)
+    )
 }
 
 fn fmt_opt(x: Option<f64>) -> String {
@@ -621,14 +646,37 @@ fn metrics_table(rows: &[(&str, &RunSummary)]) -> String {
     t
 }
 
-/// Runs the reproduction into `out`.
-pub fn run(
-    out: &Path,
-    quiet: bool,
-    scenarios: Option<&Path>,
-    t_final: Option<f64>,
-) -> anyhow::Result<u8> {
-    let started = std::time::Instant::now();
+/// The report's title and the notes that hold for every example.
+fn report_header(t_final: Option<f64>) -> String {
+    let mut report = String::new();
+    let _ = writeln!(
+        report,
+        "# Reproduction of Section IV of “Finite-Time Stability of MIMO Nonlinear Systems Based on Robust Adaptive Sliding Control”\n\n\
+         Generated by `smc paper`{}. Figures are numbered as in the paper (Fig. 1–17). \
+         Each run's `trajectory.csv`, `metrics.json` and scenario are in `runs/<name>/`; all metrics are in `summary.json`.\n\n\
+         **The comparison methods are reconstructions.** The paper names TSMC-LMI \\[22\\] (Mobayen, Majd, Sojoodi 2012) \
+         and SMC-NDO \\[28\\] (Chen, Mei, Jiang 2013) but gives neither their equations nor their gains; \
+         `smc_compare` rebuilds them from the published structure (see `docs/notes/smc-compare.md`), with gains from one \
+         documented rule (‖z‖ to 1 % in half the figure window), not tuned against the paper's law.\n\n\
+         **Same disturbance for every method.** The Lorenz uncertainty is scaled by ‖s‖^(1/2); in these comparison runs \
+         that factor is evaluated with the paper's surface (9) on the current state for all three methods \
+         (TSMC-LMI's own integral s starts at 0 and would otherwise switch most of the disturbance off).\n\n\
+         Runs are recorded on the integrator's step (not the scenario's coarser `dt_out`) so that sign-switching \
+         chattering is neither aliased in the figures nor missing from the total variation.\n\n\
+         The comparison laws switch with sgn(s): under fixed-step RK4 the switch happens inside the stages, so the \
+         value of u recorded at step points can sit on one side of the switch (TSMC-LMI's u1 on the Lorenz example after ≈ 1.1 s) \
+         while the input actually applied over a step is the stage average.\n\n\
+         Metrics: reaching time = first time after which ‖s‖ stays below ε_s (each method's own s; TSMC-LMI starts on s = 0); \
+         convergence time = first time after which ‖z‖ stays below the threshold (— = not within the window); \
+         max |u| and total variation per input (u1 / u2); control energy ∫‖u‖²dt; IAE ∫‖z‖dt.\n",
+        t_final.map_or(String::new(), |t| format!(" with `--t-final {t}`"))
+    );
+    report
+}
+
+/// The two examples with their three scenarios each (the built-in copies, or `scenarios`),
+/// horizons overridden by `t_final`, every one checked to build before anything is written.
+fn load_examples(scenarios: Option<&Path>, t_final: Option<f64>) -> anyhow::Result<Vec<Example>> {
     let mut examples = vec![
         Example {
             key: "duffing",
@@ -660,8 +708,15 @@ pub fn run(
             build::build(sc)?;
         }
     }
-    let stage = StagedDir::create(out)?;
+    Ok(examples)
+}
 
+/// Every run of the reproduction in parallel, in the order (example, uncontrolled, methods).
+fn simulate_all(
+    examples: &[Example],
+    quiet: bool,
+    t_final: Option<f64>,
+) -> anyhow::Result<Vec<Done>> {
     // Jobs: (example index, method index or None = uncontrolled).
     let jobs: Vec<(usize, Option<usize>)> = (0..examples.len())
         .flat_map(|e| {
@@ -699,35 +754,22 @@ pub fn run(
         })
         .collect();
     bar.finish_and_clear();
-    let mut done: Vec<Done> = Vec::with_capacity(results.len());
-    for r in results {
-        done.push(r?);
-    }
+    results.into_iter().collect()
+}
 
-    let mut report = String::new();
+/// Runs the reproduction into `out`.
+pub fn run(
+    out: &Path,
+    quiet: bool,
+    scenarios: Option<&Path>,
+    t_final: Option<f64>,
+) -> anyhow::Result<u8> {
+    let started = std::time::Instant::now();
+    let examples = load_examples(scenarios, t_final)?;
+    let stage = StagedDir::create(out)?;
+    let done = simulate_all(&examples, quiet, t_final)?;
+    let mut report = report_header(t_final);
     let mut summary = Vec::new();
-    let _ = writeln!(
-        report,
-        "# Reproduction of Section IV of “Finite-Time Stability of MIMO Nonlinear Systems Based on Robust Adaptive Sliding Control”\n\n\
-         Generated by `smc paper`{}. Figures are numbered as in the paper (Fig. 1–17). \
-         Each run's `trajectory.csv`, `metrics.json` and scenario are in `runs/<name>/`; all metrics are in `summary.json`.\n\n\
-         **The comparison methods are reconstructions.** The paper names TSMC-LMI \\[22\\] (Mobayen, Majd, Sojoodi 2012) \
-         and SMC-NDO \\[28\\] (Chen, Mei, Jiang 2013) but gives neither their equations nor their gains; \
-         `smc_compare` rebuilds them from the published structure (see `docs/notes/smc-compare.md`), with gains from one \
-         documented rule (‖z‖ to 1 % in half the figure window), not tuned against the paper's law.\n\n\
-         **Same disturbance for every method.** The Lorenz uncertainty is scaled by ‖s‖^(1/2); in these comparison runs \
-         that factor is evaluated with the paper's surface (9) on the current state for all three methods \
-         (TSMC-LMI's own integral s starts at 0 and would otherwise switch most of the disturbance off).\n\n\
-         Runs are recorded on the integrator's step (not the scenario's coarser `dt_out`) so that sign-switching \
-         chattering is neither aliased in the figures nor missing from the total variation.\n\n\
-         The comparison laws switch with sgn(s): under fixed-step RK4 the switch happens inside the stages, so the \
-         value of u recorded at step points can sit on one side of the switch (TSMC-LMI's u1 on the Lorenz example after ≈ 1.1 s) \
-         while the input actually applied over a step is the stage average.\n\n\
-         Metrics: reaching time = first time after which ‖s‖ stays below ε_s (each method's own s; TSMC-LMI starts on s = 0); \
-         convergence time = first time after which ‖z‖ stays below the threshold (— = not within the window); \
-         max |u| and total variation per input (u1 / u2); control energy ∫‖u‖²dt; IAE ∫‖z‖dt.\n",
-        t_final.map_or(String::new(), |t| format!(" with `--t-final {t}`"))
-    );
     let runs_dir = stage.path().join("runs");
     std::fs::create_dir_all(&runs_dir).with_context(|| runs_dir.display().to_string())?;
     let mut fig_count = 0;

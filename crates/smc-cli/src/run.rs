@@ -8,32 +8,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use smc_core::{Controller, Plant};
 use smc_scenario::run::{RunError, RunSummary};
 use smc_scenario::Scenario;
-use smc_sim::{Record, SimOptions, SimOutcome};
+use smc_sim::{SimOptions, SimOutcome};
 
-use crate::output::{self, RunData, StagedDir};
+use crate::output::{self, StagedDir, Trajectory};
 use crate::plot::{self, Figure, Panel, Series};
-
-/// Copies a record into [`RunData`].
-pub fn run_data(label: &str, rec: &Record) -> RunData {
-    let n = rec.state_dim();
-    let m = rec.input_dim();
-    let q = rec.memory_dim();
-    let mut d = RunData {
-        label: label.to_string(),
-        n,
-        m,
-        memory_labels: (0..q).map(|i| rec.memory_name(i)).collect(),
-        ..Default::default()
-    };
-    for k in 0..rec.len() {
-        d.t.push(rec.t(k));
-        d.z.extend_from_slice(rec.z(k));
-        d.u.extend_from_slice(rec.u(k));
-        d.s.extend_from_slice(rec.s(k));
-        d.w.extend_from_slice(rec.w(k));
-    }
-    d
-}
 
 /// A progress bar on stderr that only appears once a run has taken about a second.
 pub struct Progress {
@@ -100,11 +78,11 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
 /// Time-series figure of several runs: one panel per component.
 pub fn time_figure(
     title: &str,
-    runs: &[&RunData],
+    runs: &[&Trajectory],
     comps: usize,
     sym: &str,
     unit: &str,
-    get: impl Fn(&RunData, usize) -> Option<Vec<f64>>,
+    get: impl Fn(&Trajectory, usize) -> Option<Vec<f64>>,
 ) -> Figure {
     let panels = (0..comps)
         .map(|i| Panel {
@@ -121,7 +99,7 @@ pub fn time_figure(
                 .filter_map(|(j, r)| {
                     get(r, i).map(|y| Series {
                         name: r.label.clone(),
-                        x: r.t.clone(),
+                        x: r.t().to_vec(),
                         y,
                         color: j,
                         width: if j == 0 { 3 } else { 2 },
@@ -136,8 +114,8 @@ pub fn time_figure(
 }
 
 /// Phase portrait(s): z1–z2 for n = 2; z1–z2, z1–z3, z2–z3 for n = 3; z1–z2 otherwise.
-pub fn phase_figure(title: &str, runs: &[&RunData]) -> Option<Figure> {
-    let n = runs.first()?.n;
+pub fn phase_figure(title: &str, runs: &[&Trajectory]) -> Option<Figure> {
+    let n = runs.first()?.n();
     if n < 2 {
         return None;
     }
@@ -180,12 +158,12 @@ pub fn standard_figures(
     dir: &Path,
     prefix: &str,
     title: &str,
-    runs: &[&RunData],
+    runs: &[&Trajectory],
 ) -> Result<Vec<String>, plot::PlotError> {
     let Some(first) = runs.first() else {
         return Ok(Vec::new());
     };
-    let (n, m) = (first.n, first.m);
+    let (n, m) = (first.n(), first.m());
     let mut figs: Vec<(String, Figure)> = vec![
         (
             format!("{prefix}states"),
@@ -249,7 +227,7 @@ pub fn standard_figures(
 pub fn write_run(
     dir: &StagedDir,
     sc: &Scenario,
-    data: &RunData,
+    data: &Trajectory,
     metrics: &RunSummary,
     figures: bool,
 ) -> anyhow::Result<()> {

@@ -973,3 +973,45 @@ fn interrupted_run_leaves_no_staging_directory() {
         assert!(!out.exists());
     }
 }
+
+/// A scenario file is read at most 16 MiB deep (`smc check /dev/zero` used to read until memory
+/// ran out): a 17 MiB file is refused with exit code 2 and says why, quickly.
+#[test]
+fn huge_input_is_refused() {
+    let tmp = Scratch::new("huge");
+    let f = tmp.join("huge.toml");
+    let mut text = duffing_text();
+    text.push_str(&format!("# {}\n", "x".repeat(17 << 20)));
+    std::fs::write(&f, text).unwrap();
+    let o = smc_s(&["check", f.to_str().unwrap()]);
+    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("larger than 16 MiB"), "{}", stderr(&o));
+    #[cfg(target_os = "linux")]
+    {
+        let o = smc_s(&["check", "/dev/zero"]);
+        assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("larger than 16 MiB"), "{}", stderr(&o));
+    }
+}
+
+/// `--t-final` that makes the output grid or the fixed-step count too large is bad input
+/// (exit 2 at `simulation.t_final`), not a failed run (exit 1).
+#[test]
+fn t_final_override_beyond_the_limits_is_bad_input() {
+    let tmp = Scratch::new("tbig");
+    let f = common::scenario_dir().join("duffing.toml");
+    let out = tmp.join("out");
+    let o = smc_s(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--t-final",
+        "1e9",
+    ]);
+    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("simulation.t_final"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--t-final 1e9"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

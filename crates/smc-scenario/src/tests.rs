@@ -157,3 +157,53 @@ fn display_has_file_line_and_key() {
     assert!(shown.starts_with("test.toml:14:"), "{shown}");
     assert!(shown.contains("`controller.k1`"), "{shown}");
 }
+
+/// The record of a run is bounded in bytes, not only in points: n = 60, m = 59 at the allowed
+/// grid asked for 19 GB and aborted; now it is bad input at `simulation.dt_out`.
+#[test]
+fn record_bytes_are_bounded() {
+    let n = 60;
+    let m = 59;
+    let row = |w: usize, entries: &[(usize, f64)]| {
+        let v: Vec<String> = (0..w)
+            .map(|j| {
+                let x = entries.iter().find(|(k, _)| *k == j).map_or(0.0, |e| e.1);
+                format!("{x:?}")
+            })
+            .collect();
+        format!("[{}]", v.join(", "))
+    };
+    // A = −I with z1 driven by z2; inputs on the last m states (regular form, controllable).
+    let a: Vec<String> = (0..n)
+        .map(|i| {
+            if i == 0 {
+                row(n, &[(0, -1.0), (1, 1.0)])
+            } else {
+                row(n, &[(i, -1.0)])
+            }
+        })
+        .collect();
+    let b: Vec<String> = (0..n)
+        .map(|i| {
+            if i >= n - m {
+                row(m, &[(i - (n - m), 1.0)])
+            } else {
+                row(m, &[])
+            }
+        })
+        .collect();
+    let text = format!(
+        "[plant]\nsystem = \"linear\"\na = [{}]\nb = [{}]\n[surface]\nkind = \"linear\"\nupsilon = [{}]\n\
+         [controller]\nlaw = \"smc-sign\"\nk = 1.0\n[simulation]\nt_final = 999.0\ndt_out = 1e-4\n\
+         initial_state = [{}]\n",
+        a.join(", "),
+        b.join(", "),
+        (0..m).map(|_| "[1.0]").collect::<Vec<_>>().join(", "),
+        (0..n).map(|_| "0.1").collect::<Vec<_>>().join(", ")
+    );
+    let d = err(&text);
+    assert_eq!(d.key, "simulation.dt_out", "{d}");
+    assert!(d.message.contains("bytes"), "{d}");
+    // The same plant on a coarse grid is accepted by the budget (and fails nowhere else).
+    assert!(p(&text.replace("dt_out = 1e-4", "dt_out = 1.0")).is_ok());
+}
