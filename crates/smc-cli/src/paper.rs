@@ -132,7 +132,16 @@ fn load_scenario(dir: Option<&Path>, file: &str) -> anyhow::Result<(Scenario, St
             return Ok((smc_scenario::load(&p)?, p.display().to_string()));
         }
         if file == "duffing.toml" || file == "lorenz.toml" {
-            anyhow::bail!("{}: not found (--scenarios needs duffing.toml and lorenz.toml; the comparison files fall back to the built-in copies)", p.display());
+            // Bad input (exit code 2), like any unreadable scenario file.
+            return Err(smc_scenario::ScenarioError::Io {
+                file: p,
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    "not found (--scenarios needs duffing.toml and lorenz.toml; the comparison \
+                     files fall back to the built-in copies)",
+                ),
+            }
+            .into());
         }
     }
     let (_, text) = BUILTIN

@@ -1012,6 +1012,26 @@ fn t_final_override_beyond_the_limits_is_bad_input() {
     ]);
     assert_eq!(code(&o), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("simulation.t_final"), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--t-final 1e9"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--t-final 1000000000"), "{}", stderr(&o));
     assert!(!out.exists());
+}
+
+/// A cause is printed once: an I/O error that the output error both prints and returns as its
+/// source used to appear twice ("X: X").
+#[cfg(target_os = "linux")]
+#[test]
+fn causes_are_printed_once() {
+    let f = common::scenario_dir().join("duffing.toml");
+    let o = smc_s(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        "/proc/no-such-dir/out",
+        "--quiet",
+        "--t-final",
+        "0.01",
+    ]);
+    assert_eq!(code(&o), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
 }
