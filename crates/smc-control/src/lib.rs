@@ -25,6 +25,11 @@
 //!
 //! Actuator saturation with anti-windup: [`Saturation`] in [`ControllerOptions`].
 //!
+//! Theorem 2 as code ([`lyapunov`]): [`Theorem2Lyapunov`] evaluates `V2` (eq. 33–37), the
+//! terms of `V̇2` and the bound (38) on a state; with `std`, [`sliding_rate`] evaluates `u`, `s`,
+//! `ṡ` and `QB* d` (eq. 32) of a plant under the controller at one state, and
+//! [`estimate_kappa`] samples the uncertainty bound κ of eq. (25) over a box of states.
+//!
 //! `no_std` without the default `std` feature (fixed nalgebra sizes only then; `Dyn` sizes
 //! need an allocator).
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -34,6 +39,7 @@ pub mod classical;
 pub mod controller;
 pub mod error;
 pub mod law;
+pub mod lyapunov;
 pub mod paper;
 
 pub use classical::{
@@ -44,6 +50,9 @@ pub use classical::{
 pub use controller::{AntiWindup, ControllerOptions, Saturation, SlidingModeController};
 pub use error::ControlError;
 pub use law::{LawContext, ReachingLaw};
+#[cfg(feature = "std")]
+pub use lyapunov::{estimate_kappa, sliding_rate, KappaEstimate, LoopRate, Sampling, StateBox};
+pub use lyapunov::{theorem2_xi1, Theorem2Lyapunov, Theorem2Rate};
 pub use paper::{
     AdaptationSafeguards, PaperAsta, PaperAstaGains, UnitVectorSta, UnitVectorStaGains,
 };

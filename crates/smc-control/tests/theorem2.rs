@@ -8,6 +8,9 @@
 //! * eq. (38): V̇2 ≤ −(k1‖s‖^(1/2) + k3‖s‖)/2 for V2 = ½‖s‖ + ‖σ‖²/(4k2) + ½δ(κ − κ̂)²,
 //!   V̇2 = ½ŝᵀṡ + σᵀσ̇/(2k2) − δ(κ − κ̂)κ̂̇ with σ̇, κ̂̇ from the controller's ẇ.
 //!
+//! The loop is evaluated with the public `smc_control::sliding_rate` and V̇2 with the public
+//! `smc_control::Theorem2Lyapunov`; the rate is checked against a central difference of V2.
+//!
 //! The proof's ξ1 is written as a scalar; for vector s, d/dt ½‖s‖ = ½ŝᵀṡ, which is what we use.
 
 mod common;
@@ -15,8 +18,10 @@ mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector, Dyn};
 use proptest::prelude::*;
-use smc_control::{PaperAsta, PaperAstaGains, SlidingModeController};
-use smc_core::{ControlOutput, Controller, SlidingSurface};
+use smc_control::{
+    sliding_rate, PaperAsta, PaperAstaGains, SlidingModeController, Theorem2Lyapunov,
+};
+use smc_core::{Plant, PlantInput, SlidingSurface};
 
 #[derive(Clone, Debug)]
 struct Draw {
@@ -79,38 +84,65 @@ fn build(d: &Draw) -> Ctl {
     SlidingModeController::new(d.case.surface.clone(), d.case.model.clone(), law).unwrap()
 }
 
-/// Evaluates the loop with disturbance `dist` (a function of s and QB*).
+/// The true plant `ż = A*z + B*(f + u + d)` of a case, with `d = dist(s, QB*, ‖QB*‖)` from the
+/// `s` the controller hands the plant (`PlantInput::s`).
+struct TruePlant<'a, F> {
+    model: &'a RegularModel,
+    dist: F,
+    qb: DMatrix<f64>,
+    qb_norm: f64,
+}
+
+impl<F: Fn(&[f64], &DMatrix<f64>, f64) -> Vec<f64>> Plant<f64> for TruePlant<'_, F> {
+    fn state_dim(&self) -> usize {
+        self.model.a.nrows()
+    }
+    fn input_dim(&self) -> usize {
+        self.model.b.ncols()
+    }
+    fn rhs(&mut self, t: f64, z: &[f64], input: PlantInput<'_, f64>, dz: &mut [f64]) {
+        let d = (self.dist)(input.s, &self.qb, self.qb_norm);
+        dz.copy_from_slice(self.model.true_rhs(t, z, input.u, &d).as_slice());
+    }
+}
+
+/// Evaluates the loop with disturbance `dist` (a function of s and QB*) through the public
+/// `smc_control::sliding_rate`: u from `compute`, ż from the true plant, ṡ from the surface.
 fn eval(d: &Draw, dist: impl Fn(&[f64], &DMatrix<f64>, f64) -> Vec<f64>) -> (Eval, Vec<f64>) {
     let mut ctl = build(d);
     let m = d.sigma.len();
     let z = &d.case.z;
     let mut w = d.sigma.clone();
     w.push(d.kappa_hat);
-    let (mut u, mut s, mut dw) = (vec![0.0; m], vec![0.0; m], vec![0.0; m + 1]);
-    ctl.compute(
-        d.t,
-        z,
-        &w,
-        ControlOutput {
-            u: &mut u,
-            s: &mut s,
-            dw: &mut dw,
-        },
-    );
     let qb = ctl.qb().clone();
     let qb_norm = ctl.qb_norm();
-    let dvec = dist(&s, &qb, qb_norm);
-    let zdot = d.case.model.true_rhs(d.t, z, &u, &dvec);
-    let (mut s2, mut sdot) = (vec![0.0; m], vec![0.0; m]);
-    d.case
-        .surface
-        .value_and_rate(z, zdot.as_slice(), &mut s2, &mut sdot);
-    assert_eq!(s, s2, "the controller's s must be the surface's s");
+    let mut plant = TruePlant {
+        model: &d.case.model,
+        dist,
+        qb: qb.clone(),
+        qb_norm,
+    };
+    let lr = sliding_rate(&mut plant, &mut ctl, d.t, z, &w);
+    let dvec = (plant.dist)(&lr.s, &qb, qb_norm);
+    let mut s2 = vec![0.0; m];
+    d.case.surface.value(z, &mut s2);
+    assert_eq!(lr.s, s2, "the controller's s must be the surface's s");
+    // sliding_rate's uncertainty term is QB* d of eq. (32)
+    let qbd = &qb * DVector::from_column_slice(&dvec);
+    let big = lr.s_dot.iter().chain(lr.z_dot.iter()).fold(1.0f64, |a, x| a.max(x.abs()));
+    for i in 0..m {
+        assert!(
+            (lr.qb_d[i] - qbd[i]).abs() <= 1e-11 * big,
+            "qb_d[{i}] = {} vs QB*d = {}",
+            lr.qb_d[i],
+            qbd[i]
+        );
+    }
     (
         Eval {
-            s,
-            sdot,
-            dw,
+            s: lr.s,
+            sdot: lr.s_dot,
+            dw: lr.w_dot,
             qb,
             qb_norm,
         },
@@ -136,16 +168,22 @@ fn aligned(s: &[f64], qb: &DMatrix<f64>, c: f64) -> Vec<f64> {
     (g.clone() / g.norm() * c).as_slice().to_vec()
 }
 
+/// V̇2 (its three terms) and the bound of eq. (38), from the public `Theorem2Lyapunov` with the
+/// controller's memory `w = [σ; κ̂]` and `ẇ`.
+fn lyap(d: &Draw) -> Theorem2Lyapunov<f64> {
+    Theorem2Lyapunov::new(&d.gains, d.kappa).unwrap()
+}
+
+fn memory(d: &Draw) -> Vec<f64> {
+    let mut w = d.sigma.clone();
+    w.push(d.kappa_hat);
+    w
+}
+
 /// (V̇2, bound of eq. 38, scale of the terms)
 fn vdot2(d: &Draw, e: &Eval) -> (f64, f64, f64) {
-    let m = d.sigma.len();
-    let ns = norm(&e.s);
-    let t1 = 0.5 * dot(&e.s, &e.sdot) / ns;
-    let t2 = dot(&d.sigma, &e.dw[..m]) / (2.0 * d.gains.k2);
-    let t3 = -d.gains.delta * (d.kappa - d.kappa_hat) * e.dw[m];
-    let bound = -(d.gains.k1 * ns.sqrt() + d.gains.k3 * ns) / 2.0;
-    let scale = t1.abs() + t2.abs() + t3.abs() + bound.abs();
-    (t1 + t2 + t3, bound, scale)
+    let r = lyap(d).rate_of_memory(&e.s, &e.sdot, &memory(d), &e.dw);
+    (r.v_dot(), r.bound, r.scale())
 }
 
 proptest! {
@@ -177,6 +215,24 @@ proptest! {
         prop_assert!(norm(&dist) <= d.kappa * ns.sqrt() * (1.0 + 1e-12));
         let (v, bound, scale) = vdot2(&d, &e);
         prop_assert!(v <= bound + 1e-9 * scale, "V2dot = {v}, bound = {bound}, scale = {scale}");
+        let ly = lyap(&d);
+        let w = memory(&d);
+        prop_assert!(ly.rate_of_memory(&e.s, &e.sdot, &w, &e.dw).holds(1e-9));
+        // the rate is the time derivative of V2 (central difference along (ṡ, σ̇, κ̂̇))
+        prop_assume!(ns > 1e-3);
+        let speed = norm(&e.sdot) + norm(&e.dw) + 1.0;
+        let h = 1e-4 * ns / speed;
+        let at = |sign: f64| {
+            let sv: Vec<f64> = e.s.iter().zip(&e.sdot).map(|(a, b)| a + sign * h * b).collect();
+            let wv: Vec<f64> = w.iter().zip(&e.dw).map(|(a, b)| a + sign * h * b).collect();
+            ly.value_of_memory(&sv, &wv)
+        };
+        let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
+        let v2 = ly.value_of_memory(&e.s, &w);
+        // truncation: only ½‖s‖ is not quadratic, its third derivative along a line is
+        // O(‖ṡ‖³/‖s‖²), so the error is O(h²‖ṡ‖³/‖s‖²) ≤ O(1e-8 ‖ṡ‖); rounding: O(ε V2 / h)
+        let tol = 1e-6 * scale + 1e-7 * norm(&e.sdot) + 1e-13 * v2.abs() / h;
+        prop_assert!((fd - v).abs() <= tol, "dV2/dt by difference {fd} vs rate {v} (tol {tol})");
     }
 
     /// eq. (38) is tight: with the worst-case direction and ‖d‖ = κ‖s‖^(1/2) the margin equals

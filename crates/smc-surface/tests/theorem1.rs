@@ -5,7 +5,7 @@ use nalgebra::{dmatrix, DMatrix, Dyn};
 use proptest::prelude::*;
 use smc_core::SlidingSurface;
 use smc_surface::theorem1::{analyze, design, DesignTargets, Theorem1Report};
-use smc_surface::{InitialState, NonlinearSurface, SurfaceError};
+use smc_surface::{theorem1_v, theorem1_v_dot, InitialState, NonlinearSurface, SurfaceError};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + b.abs())
@@ -448,10 +448,14 @@ proptest! {
         let mut s2 = vec![0.0; s.m];
         sf.value(&buf, &mut s2);
         prop_assert!(vnorm(&s2) <= 1e-13 * (1.0 + vnorm(z2t) + d.upsilon.norm() * vnorm(&z1) * 10.0));
-        let vdot = 2.0 * z1.iter().zip(&dz1).map(|(a, b)| a * b).sum::<f64>();
+        let dec = rep.lyapunov_decrease(&z1, &dz1, c0);
+        let (vdot, bound) = (dec.v_dot, dec.bound);
         let r = vnorm(&z1);
-        let bound = rep.lyapunov_rate_bound(r, c0);
+        prop_assert_eq!(dec.v, theorem1_v(&z1));
+        prop_assert!(close(dec.v, r * r, 1e-14));
+        prop_assert_eq!(bound, rep.lyapunov_rate_bound(r, c0));
         let tol = LYAP_TOL * rounding_scale(&s, &d.upsilon, &d.lambda, &d.gamma, alpha, c0, r, z2t);
+        prop_assert!(dec.holds(tol), "vdot {vdot} > bound {bound} (+{tol})");
         prop_assert!(vdot <= bound + tol, "vdot {vdot} > bound {bound} (+{tol})");
         // Tightness: vdot − bound = 2z1ᵀ(sym E + χ/2 I)z1 − 2‖z1‖^(α−1)z1ᵀ(sym A12Λ − ηI)z1
         // − 2‖z1(0)‖z1ᵀ(sym A12Γ − θI)z1 exactly, so |vdot − bound| is bounded by how far the
@@ -493,11 +497,17 @@ proptest! {
         let z2t = &z2t[..m];
         let (mut buf, mut sv, mut dz1) = (Vec::new(), vec![0.0; m], vec![0.0; k]);
         reduced_rhs(&sf, &s.a11, &s.a12, &z1, z2t, &mut buf, &mut sv, &mut dz1);
-        let vdot = 2.0 * z1.iter().zip(&dz1).map(|(a, b)| a * b).sum::<f64>();
+        // on a full state: z = [z1; z2 on the manifold], ż1 from (14) in the first k entries
+        let mut zdot = dz1.clone();
+        zdot.extend(std::iter::repeat_n(f64::NAN, m)); // ż2 is not used by (20)
+        let dec = rep.lyapunov_decrease_at_state(&buf, &zdot, c0);
+        let (vdot, bound) = (dec.v_dot, dec.bound);
         let r = vnorm(&z1);
-        let bound = rep.lyapunov_rate_bound(r, c0);
+        prop_assert_eq!(vdot, theorem1_v_dot(&z1, &dz1));
+        prop_assert_eq!(bound, rep.lyapunov_rate_bound_at(&z1, c0));
         let tol = LYAP_TOL * rounding_scale(&s, &ups, &lam, &gam, alpha, c0, r, z2t);
         prop_assert!(vdot <= bound + tol, "vdot {vdot} > bound {bound} (+{tol})\n{rep}");
+        prop_assert!(dec.margin() >= -tol);
     }
 }
 
