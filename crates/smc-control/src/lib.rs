@@ -30,6 +30,48 @@
 //! `ṡ` and `QB* d` (eq. 32) of a plant under the controller at one state, and
 //! [`estimate_kappa`] samples the uncertainty bound κ of eq. (25) over a box of states.
 //!
+//! ## Example: the paper's Lorenz loop (eq. 41–42), by hand
+//!
+//! Surface (eq. 9), nominal model (eq. 5) and law (26)–(28) make the controller; its
+//! dimension types (`Const<3>`, `Const<2>`) come from the model. A plain explicit-Euler loop
+//! integrates the truth plant with the memory `w = [σ; κ̂]` (`smc-sim` does this properly), and
+//! [`Theorem2Lyapunov`] watches `V2` on the way.
+//!
+//! ```
+//! use smc_control::{PaperAsta, PaperAstaGains, SlidingModeController, Theorem2Lyapunov};
+//! use smc_core::{ControlOutput, Controller, Plant, PlantInput};
+//! use smc_plant::systems::lorenz;
+//! use smc_surface::NonlinearSurface;
+//!
+//! let z0 = lorenz::paper_initial_state::<f64>();
+//! let surface = NonlinearSurface::paper_lorenz(z0)?;
+//! let law = PaperAsta::new(2, PaperAstaGains::LORENZ)?;
+//! let mut ctl = SlidingModeController::new(surface, lorenz::paper_model(), law)?;
+//! let mut plant = lorenz::paper_plant();
+//!
+//! let (h, mut t) = (1e-4, 0.0);
+//! let (mut z, mut w) = (z0, [0.0; 3]);
+//! ctl.init_memory(t, &z, &mut w);
+//! let (mut u, mut s, mut dw, mut dz) = ([0.0; 2], [0.0; 2], [0.0; 3], [0.0; 3]);
+//! let lyap = Theorem2Lyapunov::new(&PaperAstaGains::LORENZ, 1.0)?;
+//! let mut v2_first = None;
+//! while t < 1.0 {
+//!     ctl.compute(t, &z, &w, ControlOutput { u: &mut u, s: &mut s, dw: &mut dw });
+//!     v2_first.get_or_insert(lyap.value_of_memory(&s, &w));
+//!     plant.rhs(t, &z, PlantInput { u: &u, s: &s }, &mut dz);
+//!     for i in 0..3 {
+//!         z[i] += h * dz[i];
+//!         w[i] += h * dw[i];
+//!     }
+//!     ctl.project(&mut w);
+//!     t += h;
+//! }
+//! // on the surface after 1 s; V2 has dropped to the adaptation term
+//! assert!(smc_core::norm(&s) < 1e-3, "‖s‖ = {}", smc_core::norm(&s));
+//! assert!(lyap.value_of_memory(&s, &w) < v2_first.unwrap());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! `no_std` without the default `std` feature (fixed nalgebra sizes only then; `Dyn` sizes
 //! need an allocator).
 #![cfg_attr(not(feature = "std"), no_std)]

@@ -453,7 +453,7 @@ proptest! {
         let r = vnorm(&z1);
         prop_assert_eq!(dec.v, theorem1_v(&z1));
         prop_assert!(close(dec.v, r * r, 1e-14));
-        prop_assert_eq!(bound, rep.lyapunov_rate_bound(r, c0));
+        prop_assert_eq!(bound, rep.lyapunov_rate_bound(smc_core::norm(&z1), c0));
         let tol = LYAP_TOL * rounding_scale(&s, &d.upsilon, &d.lambda, &d.gamma, alpha, c0, r, z2t);
         prop_assert!(dec.holds(tol), "vdot {vdot} > bound {bound} (+{tol})");
         prop_assert!(vdot <= bound + tol, "vdot {vdot} > bound {bound} (+{tol})");
