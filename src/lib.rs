@@ -21,6 +21,35 @@
 //! `rand`, none of the application dependencies (command-line parsing, plotting, progress
 //! bars) that stay in the `smc` binary's crate `smc-cli`.
 
+//!
+//! ## Example: the paper's Duffing–Holmes loop (Section IV.A), simulated
+//!
+//! Surface (eq. 9) + nominal model (eq. 39–40) + law (26)–(28) make the controller, whose
+//! dimension types come from the model; [`sim`] integrates it with the truth plant (RK4,
+//! h = 1e-4) and reports the metrics. No dimension type is written.
+//!
+//! ```
+//! use smc::control::{PaperAsta, PaperAstaGains, SlidingModeController};
+//! use smc::integrate::Rk4;
+//! use smc::plant::systems::duffing;
+//! use smc::sim::{SimOptions, Simulation};
+//! use smc::surface::NonlinearSurface;
+//!
+//! let z0 = duffing::paper_initial_state::<f64>();
+//! let surface = NonlinearSurface::paper_duffing(z0)?;
+//! let law = PaperAsta::new(1, PaperAstaGains::DUFFING)?;
+//! let controller = SlidingModeController::new(surface, duffing::paper_model(), law)?;
+//!
+//! let options = SimOptions::new(0.0, 3.0, 1e-3);
+//! let mut sim = Simulation::new(duffing::paper_plant(), controller, &options)?;
+//! let mut rk4 = Rk4::new(1e-4, sim.ode_dim())?;
+//! let run = sim.run(&mut rk4, &z0)?;
+//! assert!(run.stop.is_completed());
+//! let reach = run.metrics.reaching_time.expect("reaches ‖s‖ < 1e-2");
+//! assert!(reach < 1.0, "reaching time {reach} s");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
 pub use smc_compare as compare;
 pub use smc_control as control;
 pub use smc_core as core;
