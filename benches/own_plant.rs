@@ -17,7 +17,11 @@ fn bench(c: &mut Criterion) {
     let (mut u, mut s, mut dw) = ([0.0; 2], [0.0; 2], [0.0; 3]);
     c.bench_function("two-link arm: controller (eq. 26-28)", |b| {
         b.iter(|| {
-            let out = ControlOutput { u: &mut u, s: &mut s, dw: &mut dw };
+            let out = ControlOutput {
+                u: &mut u,
+                s: &mut s,
+                dw: &mut dw,
+            };
             ctl.compute(std::hint::black_box(0.1), std::hint::black_box(&z), &w, out);
             u[0]
         })

@@ -145,12 +145,14 @@ pub fn arm() -> TwoLinkArm {
 /// The truth: the arm plus a matched perturbation that fades with ‖s‖^(1/2) (Assumption 4,
 /// eq. 25): d = ‖s‖^(1/2) [0.8 sin 2t; 0.5 cos 3t + 0.3 q̇1].
 pub fn truth() -> impl Plant<f64> + Clone {
-    let d = FnDisturbance::new(2, |t: f64, z: &[f64], _: PlantInput<'_, f64>, d: &mut [f64]| {
-        d[0] = 0.8 * (2.0 * t).sin();
-        d[1] = 0.5 * (3.0 * t).cos() + 0.3 * z[2];
-    });
-    UncertainPlant::new(arm(), SurfaceScaled::new(d, 0.5).expect("p = 1/2"))
-        .expect("sizes agree")
+    let d = FnDisturbance::new(
+        2,
+        |t: f64, z: &[f64], _: PlantInput<'_, f64>, d: &mut [f64]| {
+            d[0] = 0.8 * (2.0 * t).sin();
+            d[1] = 0.5 * (3.0 * t).cos() + 0.3 * z[2];
+        },
+    );
+    UncertainPlant::new(arm(), SurfaceScaled::new(d, 0.5).expect("p = 1/2")).expect("sizes agree")
 }
 
 // ---- 2. Surface (Theorem 1) and controller (Theorem 2) ------------------------------------
@@ -222,7 +224,14 @@ pub fn kappa() -> Result<KappaEstimate, Box<dyn Error>> {
         points: 20_000,
         seed: 2024,
     };
-    Ok(estimate_kappa(&mut plant, &mut ctl, None, &region(), sampling, 1e-9)?)
+    Ok(estimate_kappa(
+        &mut plant,
+        &mut ctl,
+        None,
+        &region(),
+        sampling,
+        1e-9,
+    )?)
 }
 
 /// Property test of eq. (38) on the arm: at random (t, z, σ, κ̂) in the region, with κ the
@@ -230,7 +239,12 @@ pub fn kappa() -> Result<KappaEstimate, Box<dyn Error>> {
 pub fn lyapunov_property_test(kappa: f64, cases: u32) -> Result<u32, Box<dyn Error>> {
     let lyap = Theorem2Lyapunov::new(&GAINS, 1.1 * kappa)?;
     let b = region();
-    let z = (b.lo[0]..b.hi[0], b.lo[1]..b.hi[1], b.lo[2]..b.hi[2], b.lo[3]..b.hi[3]);
+    let z = (
+        b.lo[0]..b.hi[0],
+        b.lo[1]..b.hi[1],
+        b.lo[2]..b.hi[2],
+        b.lo[3]..b.hi[3],
+    );
     let memory = (-5.0..5.0, -5.0..5.0, 0.0..10.0);
     let config = Config {
         cases,
@@ -244,7 +258,10 @@ pub fn lyapunov_property_test(kappa: f64, cases: u32) -> Result<u32, Box<dyn Err
         let w = [s1, s2, kh];
         let lr = sliding_rate(&mut plant, &mut ctl, t, &z, &w);
         let rate = lyap.rate_of_memory(&lr.s, &lr.s_dot, &w, &lr.w_dot);
-        proptest::prop_assert!(rate.holds(1e-9), "eq. (38) fails at t = {t}, z = {z:?}: {rate:?}");
+        proptest::prop_assert!(
+            rate.holds(1e-9),
+            "eq. (38) fails at t = {t}, z = {z:?}: {rate:?}"
+        );
         Ok(())
     })?;
     Ok(cases)
@@ -275,11 +292,23 @@ fn main() -> Result<(), Box<dyn Error>> {
     let w = walkthrough()?;
     let m = &w.run.metrics;
     println!("two-link arm, z(0) = {Z0:?}, q_ref = {Q_REF:?}");
-    println!("reaching time (‖s‖ < 1e-2 from then on): {:?} s", m.reaching_time);
-    println!("time ‖z‖ < 1e-3 from then on:          {:?} s", m.convergence_time_1e3);
-    println!("final κ̂ = {:?}, max |u| = {:?}", m.final_kappa_hat, m.max_abs_u);
+    println!(
+        "reaching time (‖s‖ < 1e-2 from then on): {:?} s",
+        m.reaching_time
+    );
+    println!(
+        "time ‖z‖ < 1e-3 from then on:          {:?} s",
+        m.convergence_time_1e3
+    );
+    println!(
+        "final κ̂ = {:?}, max |u| = {:?}",
+        m.final_kappa_hat, m.max_abs_u
+    );
     let last = w.run.record.last().expect("recorded");
-    println!("final torque τ = {:?} N m", arm().torque(last.z, last.u).as_slice());
+    println!(
+        "final torque τ = {:?} N m",
+        arm().torque(last.z, last.u).as_slice()
+    );
     println!(
         "κ estimate (eq. 25): {:.4} at t = {:.3}, z = {:?} ({} points, {} skipped)",
         w.kappa.kappa, w.kappa.worst_t, w.kappa.worst_z, w.kappa.evaluated, w.kappa.skipped

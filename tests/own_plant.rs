@@ -12,7 +12,10 @@ fn walkthrough_runs_and_converges() {
     let m = &w.run.metrics;
     let reach = m.reaching_time.expect("reaches ‖s‖ < 1e-2");
     let conv = m.convergence_time_1e3.expect("‖z‖ < 1e-3");
-    println!("reaching time {reach} s, ‖z‖ < 1e-3 from {conv} s, κ = {:?}", w.kappa);
+    println!(
+        "reaching time {reach} s, ‖z‖ < 1e-3 from {conv} s, κ = {:?}",
+        w.kappa
+    );
     assert!(reach < conv && conv < 10.0);
     assert!(m.final_norm_z < 1e-3);
     // d = ‖s‖^(1/2) d̃ with ‖d̃‖ ≤ √(0.8² + (0.5 + 0.3·3)²) on the region, QB* = I: the sampled
@@ -27,7 +30,10 @@ fn walkthrough_runs_and_converges() {
     let tau = own_plant::arm().torque(last.z, last.u);
     let q = nalgebra::Vector2::from(own_plant::Q_REF);
     let g = own_plant::ArmParams::TEXTBOOK.bias(q, nalgebra::Vector2::zeros());
-    assert!((tau - g).norm() < 1e-2 * g.norm(), "τ = {tau}, g(q_ref) = {g}");
+    assert!(
+        (tau - g).norm() < 1e-2 * g.norm(),
+        "τ = {tau}, g(q_ref) = {g}"
+    );
 }
 
 #[test]
@@ -42,7 +48,10 @@ fn document_code_is_the_example() {
     let mut lines = doc.lines();
     while let Some(line) = lines.next() {
         if line.trim_start().starts_with("```rust") {
-            let block: Vec<&str> = lines.by_ref().take_while(|l| !l.starts_with("```")).collect();
+            let block: Vec<&str> = lines
+                .by_ref()
+                .take_while(|l| !l.starts_with("```"))
+                .collect();
             let block = block.join("\n");
             assert!(
                 sources.iter().any(|s| s.contains(&block)),

@@ -195,7 +195,11 @@ impl<T: Real> Theorem2Lyapunov<T> {
     pub fn rate_of_memory(&self, s: &[T], s_dot: &[T], w: &[T], w_dot: &[T]) -> Theorem2Rate<T> {
         let m = s.len();
         assert_eq!(w.len(), m + 1, "w must be [sigma (m); kappa_hat]");
-        assert_eq!(w_dot.len(), m + 1, "w_dot must be [sigma_dot (m); kappa_hat_dot]");
+        assert_eq!(
+            w_dot.len(),
+            m + 1,
+            "w_dot must be [sigma_dot (m); kappa_hat_dot]"
+        );
         self.rate(s, s_dot, &w[..m], &w_dot[..m], w[m], w_dot[m])
     }
 }
@@ -281,8 +285,16 @@ mod loop_rate {
         let q = controller.memory_dim();
         assert_eq!(z.len(), n, "z must have the controller's state dimension");
         assert_eq!(w.len(), q, "w must have the controller's memory dimension");
-        assert_eq!(plant.state_dim(), n, "plant and controller state dimensions");
-        assert_eq!(plant.input_dim(), m, "plant and controller input dimensions");
+        assert_eq!(
+            plant.state_dim(),
+            n,
+            "plant and controller state dimensions"
+        );
+        assert_eq!(
+            plant.input_dim(),
+            m,
+            "plant and controller input dimensions"
+        );
         let zero = T::zero();
         let (mut u, mut s, mut w_dot) = (vec![zero; m], vec![zero; m], vec![zero; q]);
         controller.compute(
@@ -451,9 +463,10 @@ mod loop_rate {
         }
         crate::error::non_negative("s_min", s_min)?;
         let count = match sampling {
-            Sampling::Grid { per_axis } | Sampling::Random { points: per_axis, .. }
-                if per_axis == 0 =>
-            {
+            Sampling::Grid { per_axis }
+            | Sampling::Random {
+                points: per_axis, ..
+            } if per_axis == 0 => {
                 return Err(ControlError::InvalidParameter {
                     name: "points",
                     value: 0.0,

@@ -99,7 +99,14 @@ impl Plant<f64> for Plant32 {
 
 fn setup() -> (
     Plant32,
-    SlidingModeController<f64, PaperSurface, RegularModel, PaperAsta<f64>, nalgebra::Dyn, nalgebra::Dyn>,
+    SlidingModeController<
+        f64,
+        PaperSurface,
+        RegularModel,
+        PaperAsta<f64>,
+        nalgebra::Dyn,
+        nalgebra::Dyn,
+    >,
 ) {
     let a = dmatrix![-1.0, 0.5, 0.0; 0.2, 0.0, 1.0; 0.0, -1.0, 0.3];
     let b = dmatrix![0.0, 0.0; 1.5, 0.2; 0.0, 0.8];
@@ -163,7 +170,11 @@ fn sliding_rate_sees_the_uncertainty_as_qb_d() {
     let d = DVector::from_column_slice(&[k * 0.6, k * 0.8]);
     let qbd = ctl.qb() * d;
     for i in 0..2 {
-        assert!((lr.qb_d[i] - qbd[i]).abs() < 1e-12, "{:?} vs {qbd}", lr.qb_d);
+        assert!(
+            (lr.qb_d[i] - qbd[i]).abs() < 1e-12,
+            "{:?} vs {qbd}",
+            lr.qb_d
+        );
     }
     // eq. (32): ṡ = −r + QB*d; r = (k1 + ‖QB*‖κ̂)‖s‖^(-1/2)s + k3 s − σ
     let g = PaperAstaGains::LORENZ;
@@ -200,7 +211,10 @@ fn estimate_kappa_recovers_a_known_bound() {
     )
     .unwrap();
     assert_eq!(grid.evaluated + grid.skipped, 5usize.pow(4));
-    assert!((grid.qbd_ratio - expected_ratio).abs() < 1e-9 * expected_ratio, "{grid:?}");
+    assert!(
+        (grid.qbd_ratio - expected_ratio).abs() < 1e-9 * expected_ratio,
+        "{grid:?}"
+    );
     assert!((grid.kappa - expected_ratio / ctl.qb_norm()).abs() < 1e-9);
     // κ ≤ c = 0.7 since ‖QB* d‖ ≤ ‖QB*‖ ‖d‖
     assert!(grid.kappa <= 0.7 * (1.0 + 1e-12));
@@ -265,8 +279,19 @@ fn estimate_kappa_flags_an_uncertainty_that_does_not_vanish_on_s_zero() {
         ..region.clone()
     };
     assert!(matches!(
-        estimate_kappa(&mut plant, &mut ctl, None, &bad, Sampling::Grid { per_axis: 2 }, 0.0),
-        Err(ControlError::DimensionMismatch { expected: 3, found: 2, .. })
+        estimate_kappa(
+            &mut plant,
+            &mut ctl,
+            None,
+            &bad,
+            Sampling::Grid { per_axis: 2 },
+            0.0
+        ),
+        Err(ControlError::DimensionMismatch {
+            expected: 3,
+            found: 2,
+            ..
+        })
     ));
     let e = estimate_kappa(
         &mut plant,
@@ -278,8 +303,15 @@ fn estimate_kappa_flags_an_uncertainty_that_does_not_vanish_on_s_zero() {
     )
     .unwrap_err();
     assert_eq!(e.param(), Some("points"));
-    let e = estimate_kappa(&mut plant, &mut ctl, None, &region, Sampling::Grid { per_axis: 2 }, -1.0)
-        .unwrap_err();
+    let e = estimate_kappa(
+        &mut plant,
+        &mut ctl,
+        None,
+        &region,
+        Sampling::Grid { per_axis: 2 },
+        -1.0,
+    )
+    .unwrap_err();
     assert_eq!(e.param(), Some("s_min"));
 }
 

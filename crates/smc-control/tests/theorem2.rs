@@ -129,7 +129,11 @@ fn eval(d: &Draw, dist: impl Fn(&[f64], &DMatrix<f64>, f64) -> Vec<f64>) -> (Eva
     assert_eq!(lr.s, s2, "the controller's s must be the surface's s");
     // sliding_rate's uncertainty term is QB* d of eq. (32)
     let qbd = &qb * DVector::from_column_slice(&dvec);
-    let big = lr.s_dot.iter().chain(lr.z_dot.iter()).fold(1.0f64, |a, x| a.max(x.abs()));
+    let big = lr
+        .s_dot
+        .iter()
+        .chain(lr.z_dot.iter())
+        .fold(1.0f64, |a, x| a.max(x.abs()));
     for i in 0..m {
         assert!(
             (lr.qb_d[i] - qbd[i]).abs() <= 1e-11 * big,

@@ -52,7 +52,11 @@ pub fn theorem1_v<T: Real>(z1: &[T]) -> T {
 /// ```
 #[inline]
 pub fn theorem1_v_dot<T: Real>(z1: &[T], z1_dot: &[T]) -> T {
-    debug_assert_eq!(z1.len(), z1_dot.len(), "z1 and z1_dot must have the same length");
+    debug_assert_eq!(
+        z1.len(),
+        z1_dot.len(),
+        "z1 and z1_dot must have the same length"
+    );
     T::lit(2.0) * dot(z1, z1_dot)
 }
 
