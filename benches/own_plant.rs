@@ -7,7 +7,6 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use smc::core::{ControlOutput, Controller};
 
 #[path = "../examples/own_plant.rs"]
-#[allow(dead_code)]
 mod own_plant;
 
 fn bench(c: &mut Criterion) {

@@ -97,17 +97,16 @@ impl Plant<f64> for Plant32 {
     }
 }
 
-fn setup() -> (
-    Plant32,
-    SlidingModeController<
-        f64,
-        PaperSurface,
-        RegularModel,
-        PaperAsta<f64>,
-        nalgebra::Dyn,
-        nalgebra::Dyn,
-    >,
-) {
+type Ctl = SlidingModeController<
+    f64,
+    PaperSurface,
+    RegularModel,
+    PaperAsta<f64>,
+    nalgebra::Dyn,
+    nalgebra::Dyn,
+>;
+
+fn setup() -> (Plant32, Ctl) {
     let a = dmatrix![-1.0, 0.5, 0.0; 0.2, 0.0, 1.0; 0.0, -1.0, 0.3];
     let b = dmatrix![0.0, 0.0; 1.5, 0.2; 0.0, 0.8];
     let model = RegularModel {
