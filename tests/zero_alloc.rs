@@ -18,6 +18,41 @@ use smc::integrate::{Rk4, Stepper};
 use smc::plant::systems::{duffing, lorenz};
 use smc::sim::{simulate, ClosedLoop, Mode, SimOptions};
 
+use nalgebra::{Dyn, U2, U3};
+use smc::control::{PaperAsta, PaperAstaGains, SlidingModeController};
+use smc::plant::{ControlAffineModel, NoDisturbance, UncertainPlant};
+use smc::surface::NonlinearSurface;
+
+/// The Lorenz drift with a state-dependent input gain
+/// `B2(z) = [[1.5 + 0.5 sin z1, 0.3 z2 / (1 + z2²)], [0.2 cos z3, 1.2]]`, as a
+/// `ControlAffineModel` of dimension types `N`, `M` (fixed or `Dyn`).
+fn varying_lorenz<N: nalgebra::Dim, M: nalgebra::Dim>(
+    n: N,
+    m: M,
+) -> ControlAffineModel<
+    f64,
+    N,
+    M,
+    impl Fn(f64, &[f64], &mut [f64]) + Clone,
+    impl Fn(f64, &[f64], &mut [f64]) + Clone,
+>
+where
+    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<N>,
+{
+    let drift = |_t: f64, z: &[f64], a: &mut [f64]| {
+        a[0] = 10.0 * (z[1] - z[0]);
+        a[1] = 28.0 * z[0] - z[1] - z[0] * z[2];
+        a[2] = z[0] * z[1] - 8.0 / 3.0 * z[2];
+    };
+    let b2 = |_t: f64, z: &[f64], b: &mut [f64]| {
+        b[0] = 1.5 + 0.5 * z[0].sin();
+        b[1] = 0.2 * z[2].cos();
+        b[2] = 0.3 * z[1] / (1.0 + z[1] * z[1]);
+        b[3] = 1.2;
+    };
+    ControlAffineModel::new(n, m, drift, b2).unwrap()
+}
+
 #[global_allocator]
 static ALLOC: dhat::Alloc = dhat::Alloc;
 
@@ -80,6 +115,34 @@ fn no_heap_allocation_per_step_after_setup() {
             "n=12 m=4 Dyn",
             controller_allocs(n12_paper_dyn(), nt, &nz, &nw),
         ),
+        (
+            "state-dependent B2(z) fixed",
+            controller_allocs(
+                SlidingModeController::new(
+                    lorenz_surface(),
+                    varying_lorenz(U3, U2),
+                    PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap(),
+                )
+                .unwrap(),
+                lt,
+                &lz,
+                &lw,
+            ),
+        ),
+        (
+            "state-dependent B2(z) Dyn",
+            controller_allocs(
+                SlidingModeController::new(
+                    lorenz_surface().to_dyn(),
+                    varying_lorenz(Dyn(3), Dyn(2)),
+                    PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap(),
+                )
+                .unwrap(),
+                lt,
+                &lz,
+                &lw,
+            ),
+        ),
     ];
     for (name, n) in cases {
         dhat::assert_eq!(n, 0, "{} controller: {} blocks in 1000 steps", name, n);
@@ -117,6 +180,30 @@ fn no_heap_allocation_per_step_after_setup() {
         "Lorenz (Dyn controller) closed-loop RK4: {} blocks",
         n
     );
+
+    // --- closed-loop RK4 with a state-dependent B2(z) in controller and truth plant ---
+    let ctl: SlidingModeController<f64, NonlinearSurface<f64, Dyn, Dyn>, _, _, Dyn, Dyn> =
+        SlidingModeController::new(
+            lorenz_surface().to_dyn(),
+            varying_lorenz(Dyn(3), Dyn(2)),
+            PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap(),
+        )
+        .unwrap();
+    let plant =
+        UncertainPlant::new(varying_lorenz(Dyn(3), Dyn(2)), NoDisturbance { m: 2 }).unwrap();
+    let mut cl = ClosedLoop::new(plant, ctl).unwrap();
+    let mut y = vec![0.0; cl.ode_dim()];
+    cl.initial_state(0.0, &LORENZ_Z0, &mut y).unwrap();
+    let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
+    let mut t = 0.0;
+    let before = blocks();
+    for _ in 0..2000 {
+        t = rk.step(&mut cl, t, &mut y, 10.0).unwrap();
+        cl.project(&mut y);
+    }
+    let n = blocks() - before;
+    dhat::assert_eq!(n, 0, "state-dependent B2 closed-loop RK4: {} blocks", n);
+    assert!(y.iter().all(|x| x.is_finite()) && cl.controller_fault().is_none());
 
     // --- one sampled-data period: sample, ZOH plant RK4 step, memory update ---
     let mut cl = ClosedLoop::new(duffing::paper_plant(), duffing_paper()).unwrap();

@@ -137,6 +137,18 @@ pub enum CompareError {
     /// The LMI design failed.
     #[error("LMI design failed: {0}")]
     Lmi(#[from] smc_lmi::LmiError),
+    /// The nominal model's input matrix depends on `(t, z)`
+    /// ([`NominalModel::constant_input`] is `false`), but the method is designed for a constant
+    /// `B*` (its LMI/observer gains and `(QB)⁻¹` are computed once from one `B*`).
+    #[error(
+        "{method} needs a constant input matrix B*, but the nominal model's B*(t, z) is \
+         state-dependent; use the equivalent-control laws of smc-control, which handle a \
+         state-dependent B2(t, z)"
+    )]
+    StateDependentInput {
+        /// The method refusing the model (`"TSMC-LMI"`, `"SMC-NDO"`).
+        method: &'static str,
+    },
 }
 
 impl CompareError {
@@ -206,8 +218,16 @@ pub(crate) fn check_scalar(
     }
 }
 
-/// Reads `B*` (n×m) from the model and checks it is finite and of full column rank.
-pub(crate) fn input_matrix<M: NominalModel<f64>>(model: &M) -> Result<DMatrix<f64>, CompareError> {
+/// Reads `B*` (n×m) from the model and checks it is constant
+/// ([`CompareError::StateDependentInput`] for `method` otherwise), finite and of full column
+/// rank.
+pub(crate) fn input_matrix<M: NominalModel<f64>>(
+    model: &M,
+    method: &'static str,
+) -> Result<DMatrix<f64>, CompareError> {
+    if !model.constant_input() {
+        return Err(CompareError::StateDependentInput { method });
+    }
     let n = model.state_dim();
     let m = model.input_dim();
     if n == 0 || m == 0 || m > n {

@@ -79,7 +79,7 @@ impl<M: NominalModel<f64>> SmcNdo<M> {
     /// Validates the parameters (shapes, `Q B` invertible, `−L B` Hurwitz) and precomputes the
     /// sampled-data matrix `Γ`.
     pub fn new(model: M, params: SmcNdoParams) -> Result<Self, CompareError> {
-        let b = input_matrix(&model)?;
+        let b = input_matrix(&model, "SMC-NDO")?;
         let n = b.nrows();
         let m = b.ncols();
         check_shape("surface Q", &params.surface, m, n)?;

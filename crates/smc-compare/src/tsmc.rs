@@ -86,7 +86,7 @@ impl<M: NominalModel<f64>> TsmcLmi<M> {
     /// Validates the parameters and solves the LMI by the pure-Rust Riccati path
     /// ([`DecayRateLmi::solve_riccati`]).
     pub fn new(model: M, params: TsmcLmiParams) -> Result<Self, CompareError> {
-        let b = input_matrix(&model)?;
+        let b = input_matrix(&model, "TSMC-LMI")?;
         let n = b.nrows();
         check_shape("A* (a_lin)", &params.a_lin, n, n)?;
         let lmi = DecayRateLmi::new(params.a_lin.clone(), b.clone(), params.decay)?;
@@ -104,7 +104,7 @@ impl<M: NominalModel<f64>> TsmcLmi<M> {
         params: TsmcLmiParams,
         design: StateFeedbackDesign,
     ) -> Result<Self, CompareError> {
-        let b = input_matrix(&model)?;
+        let b = input_matrix(&model, "TSMC-LMI")?;
         let n = b.nrows();
         let m = b.ncols();
         check_shape("A* (a_lin)", &params.a_lin, n, n)?;

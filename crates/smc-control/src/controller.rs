@@ -3,7 +3,8 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimDiff, DimMin, DimSub, OMatrix, OVector, U1};
 use smc_core::{
-    ControlOutput, Controller, ModelDims, NominalModel, Real, SlidingSurface, StateLabel,
+    ControlOutput, Controller, ControllerFault, ModelDims, NominalModel, Real, SlidingSurface,
+    StateLabel,
 };
 
 use crate::error::{positive, ControlError};
@@ -64,13 +65,23 @@ impl Saturation {
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerOptions {
-    /// Largest admissible 2-norm condition number of `QB*` (default `1e8`).
+    /// Largest admissible 2-norm condition number of `QB*` (default `1e8`): checked at
+    /// construction, and at every evaluation when the model's `B*(t, z)` is state-dependent
+    /// ([`NominalModel::constant_input`] `= false`), where exceeding it is a
+    /// [`ControllerFault::IllConditioned`].
     pub max_condition: f64,
     /// Relative tolerance for the zero z1 rows of `B*`: `|B*_ij| ≤ tol · max|B*|` for
-    /// `i < n − m` (default `1e-9`; never below `16 ε` of the scalar type).
+    /// `i < n − m` (default `1e-9`; never below `16 ε` of the scalar type). Checked at
+    /// construction, and at every evaluation for a state-dependent `B*(t, z)`.
     pub regular_form_tol: f64,
     /// Actuator saturation; `None` (default) is the paper's unsaturated law.
     pub saturation: Option<Saturation>,
+    /// Floor on the smallest singular value of `QB*(t, z)` for a state-dependent `B*(t, z)`
+    /// (default `0`: only the condition number is checked). The condition number is scale-free
+    /// (always 1 for m = 1), so a gain that fades towards zero, making `(QB*)⁻¹` of eq. (26)
+    /// blow up, is caught only by this floor: `σ_min < min_singular_value` is a
+    /// [`ControllerFault::IllConditioned`]. Not used for a constant `B*`.
+    pub min_singular_value: f64,
 }
 
 impl Default for ControllerOptions {
@@ -79,6 +90,7 @@ impl Default for ControllerOptions {
             max_condition: 1e8,
             regular_form_tol: 1e-9,
             saturation: None,
+            min_singular_value: 0.0,
         }
     }
 }
@@ -98,6 +110,18 @@ impl Default for ControllerOptions {
 /// are computed once. On the true plant `ż = a + B*(u + d)` the loop is `ṡ = −r + QB* d`
 /// (eq. 32 for the paper's law).
 ///
+/// **State-dependent input gain.** When the model reports
+/// [`NominalModel::constant_input`] `= false` (decided once, at construction), every evaluation
+/// forms `B*(t, z)` ([`NominalModel::input_matrix_at`]), checks that its z1 rows vanish, forms
+/// `QB*(t, z) = Q2 B2(t, z)` (`= B2(t, z)` for `Q = [Υ I]`: φ depends on z1 only and the z1
+/// rows of `B*` are zero, so `(∂s/∂z) B* = Q B*` still holds pointwise), computes its singular
+/// values (one-sided Jacobi) and inverse (Gauss–Jordan, partial pivoting) on preallocated
+/// scratch, checks `cond₂ ≤ max_condition`, and gives the law the current `‖QB*(t, z)‖₂`
+/// (eq. 26 and 28 with the current value). Then `ṡ = −r + QB*(t, z) d` on the true plant.
+/// A failed check is a [`ControllerFault`] reported by [`Controller::fault`] (u is NaN for
+/// that evaluation), not a panic. The constant case runs the same code as before: the
+/// per-evaluation work sits in a separate function entered only for state-dependent models.
+///
 /// `N`, `M` are nalgebra dimensions (`Const<K>` or `Dyn`); one implementation serves both.
 /// Evaluation allocates nothing.
 pub struct SlidingModeController<T, S, Nm, R, N, M>
@@ -105,7 +129,7 @@ where
     T: Real,
     N: Dim,
     M: Dim,
-    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M>,
+    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M> + Allocator<N, M>,
 {
     surface: S,
     model: Nm,
@@ -117,6 +141,10 @@ where
     ctx: LawContext<T>,
     condition: f64,
     saturation: Option<(T, Saturation)>,
+    /// Per-evaluation scratch of a state-dependent `B*(t, z)`; `None` for a constant `B*`.
+    varying: Option<VaryingGain<T, N, M>>,
+    /// The fault of the latest evaluation (state-dependent `B*` only).
+    fault: Option<ControllerFault>,
     a: OVector<T, N>,
     sdot: OVector<T, M>,
     r: OVector<T, M>,
@@ -175,7 +203,9 @@ where
     /// model that does not implement [`ModelDims`]). Checks, with errors carrying the numbers:
     /// the dimensions of the surface, the model, the law and `N`, `M` agree (`1 ≤ m ≤ n`); `Q`
     /// and `B*` are finite; the z1 rows of `B*` vanish (regular form, eq. 7); `QB*` is
-    /// invertible with 2-norm condition number `≤ max_condition`; `u_max > 0`.
+    /// invertible with 2-norm condition number `≤ max_condition`; `u_max > 0`;
+    /// `min_singular_value ≥ 0`. For a state-dependent model these checks apply to `B*` at its
+    /// reference point ([`NominalModel::input_matrix`]) and are repeated at every evaluation.
     pub fn with_dims(
         surface: S,
         model: Nm,
@@ -208,8 +238,28 @@ where
             )),
             None => None,
         };
-        let qb_inv_identity = (0..m)
-            .all(|i| (0..m).all(|j| qb_inv[(i, j)] == if i == j { T::one() } else { T::zero() }));
+        let min_sigma =
+            crate::error::non_negative("min_singular_value", options.min_singular_value)?;
+        let varying = if model.constant_input() {
+            None
+        } else {
+            let q2 = OMatrix::<T, M, M>::from_fn_generic(md, md, |i, j| qbuf[(i, n - m + j)]);
+            let q2_identity = is_identity(&q2);
+            let eps = T::default_epsilon().to_f64();
+            Some(VaryingGain {
+                bstar: bbuf,
+                q2,
+                q2_identity,
+                qb_new: OMatrix::<T, M, M>::zeros_generic(md, md),
+                inv_new: OMatrix::<T, M, M>::zeros_generic(md, md),
+                work: OMatrix::<T, M, M>::zeros_generic(md, md),
+                max_condition: options.max_condition,
+                min_sigma,
+                regular_rel_tol: options.regular_form_tol.max(16.0 * eps),
+            })
+        };
+        // never for a state-dependent B*: the u = −(ṡ_drift + r) shortcut reads no inverse
+        let qb_inv_identity = varying.is_none() && is_identity(&qb_inv);
         Ok(Self {
             surface,
             model,
@@ -220,6 +270,8 @@ where
             ctx: LawContext { qb_norm: smax },
             condition,
             saturation,
+            varying,
+            fault: None,
             a: OVector::<T, N>::zeros_generic(nd, U1),
             sdot: OVector::<T, M>::zeros_generic(md, U1),
             r: OVector::<T, M>::zeros_generic(md, U1),
@@ -374,28 +426,185 @@ where
     }
 }
 
+/// `true` when `a` is exactly the identity.
+fn is_identity<T: Real, M: Dim>(a: &OMatrix<T, M, M>) -> bool
+where
+    DefaultAllocator: Allocator<M, M>,
+{
+    let m = a.nrows();
+    (0..m).all(|i| (0..m).all(|j| a[(i, j)] == if i == j { T::one() } else { T::zero() }))
+}
+
+/// Scratch and settings for a state-dependent `B*(t, z)`, all allocated at construction.
+struct VaryingGain<T: Real, N: Dim, M: Dim>
+where
+    DefaultAllocator: Allocator<N, M> + Allocator<M, M>,
+{
+    /// `B*(t, z)` of the current evaluation (n×m).
+    bstar: OMatrix<T, N, M>,
+    /// The z2 block `Q2` of `Q = [Q1 Q2]` (`I` for the paper's `Q = [Υ I]`).
+    q2: OMatrix<T, M, M>,
+    q2_identity: bool,
+    /// `QB*(t, z)` and its inverse being formed (stored only when valid).
+    qb_new: OMatrix<T, M, M>,
+    inv_new: OMatrix<T, M, M>,
+    /// Working copy for the singular values and the inversion.
+    work: OMatrix<T, M, M>,
+    max_condition: f64,
+    /// `min_singular_value` of the options.
+    min_sigma: f64,
+    /// `max(regular_form_tol, 16 ε)`.
+    regular_rel_tol: f64,
+}
+
+/// Sweeps of the one-sided Jacobi iteration before giving up (quadratic convergence: a handful
+/// suffice for the small m of a controller).
+const JACOBI_MAX_SWEEPS: usize = 40;
+
+/// `(σ_max, σ_min)` of the square matrix `a` by one-sided (Hestenes) Jacobi rotations of its
+/// columns, in place (`a` is overwritten by `U Σ`). No allocation; high relative accuracy.
+fn extreme_singular_values<T: Real, M: Dim>(a: &mut OMatrix<T, M, M>) -> (T, T)
+where
+    DefaultAllocator: Allocator<M, M>,
+{
+    let m = a.nrows();
+    let eps = T::default_epsilon();
+    let (one, two) = (T::one(), T::lit(2.0));
+    for _ in 0..JACOBI_MAX_SWEEPS {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in (p + 1)..m {
+                let (mut alpha, mut beta, mut gamma) = (T::zero(), T::zero(), T::zero());
+                for i in 0..m {
+                    let (x, y) = (a[(i, p)], a[(i, q)]);
+                    alpha += x * x;
+                    beta += y * y;
+                    gamma += x * y;
+                }
+                if !(gamma.abs() > eps * (alpha * beta).sqrt()) {
+                    continue;
+                }
+                rotated = true;
+                // tan θ, the smaller root of t² + 2ζt − 1 = 0: the rotated columns are orthogonal
+                let zeta = (beta - alpha) / (two * gamma);
+                let root = (one + zeta * zeta).sqrt();
+                let tan = if !root.is_finite() {
+                    one / (two * zeta)
+                } else if zeta >= T::zero() {
+                    one / (zeta + root)
+                } else {
+                    -one / (root - zeta)
+                };
+                let c = one / (one + tan * tan).sqrt();
+                let sn = c * tan;
+                for i in 0..m {
+                    let (x, y) = (a[(i, p)], a[(i, q)]);
+                    a[(i, p)] = c * x - sn * y;
+                    a[(i, q)] = sn * x + c * y;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    let mut smax = T::zero();
+    let mut smin = T::max_value().unwrap_or_else(|| T::lit(f64::MAX));
+    for j in 0..m {
+        let mut acc = T::zero();
+        for i in 0..m {
+            acc += a[(i, j)] * a[(i, j)];
+        }
+        let sj = acc.sqrt();
+        if sj > smax {
+            smax = sj;
+        }
+        if sj < smin {
+            smin = sj;
+        }
+    }
+    (smax, smin)
+}
+
+/// `inv ← a⁻¹` by Gauss–Jordan elimination with partial pivoting; `a` is destroyed. `false`
+/// when a pivot vanishes or the result is not finite. No allocation.
+fn gauss_jordan_inverse<T: Real, M: Dim>(
+    a: &mut OMatrix<T, M, M>,
+    inv: &mut OMatrix<T, M, M>,
+) -> bool
+where
+    DefaultAllocator: Allocator<M, M>,
+{
+    let m = a.nrows();
+    inv.fill_with_identity();
+    for k in 0..m {
+        let (mut p, mut best) = (k, a[(k, k)].abs());
+        for r in (k + 1)..m {
+            let v = a[(r, k)].abs();
+            if v > best {
+                p = r;
+                best = v;
+            }
+        }
+        if !(best > T::zero()) {
+            return false;
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            inv.swap_rows(p, k);
+        }
+        let ip = T::one() / a[(k, k)];
+        for j in 0..m {
+            a[(k, j)] *= ip;
+            inv[(k, j)] *= ip;
+        }
+        for r in 0..m {
+            let f = a[(r, k)];
+            if r == k || f == T::zero() {
+                continue;
+            }
+            for j in 0..m {
+                let (akj, ikj) = (a[(k, j)], inv[(k, j)]);
+                a[(r, j)] -= f * akj;
+                inv[(r, j)] -= f * ikj;
+            }
+        }
+    }
+    inv.iter().all(|x| x.is_finite())
+}
+
 impl<T, S, Nm, R, N, M> SlidingModeController<T, S, Nm, R, N, M>
 where
     T: Real,
     N: Dim,
     M: Dim,
-    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M>,
+    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M> + Allocator<N, M>,
 {
-    /// `Q B*` (m×m), computed at construction.
+    /// `Q B*` (m×m): computed at construction for a constant `B*`; for a state-dependent
+    /// `B*(t, z)`, `QB*(t, z)` of the latest valid evaluation (at construction: of
+    /// [`NominalModel::input_matrix`], the model's reference point).
     pub fn qb(&self) -> &OMatrix<T, M, M> {
         &self.qb
     }
-    /// `(Q B*)⁻¹`, computed at construction.
+    /// `(Q B*)⁻¹` (eq. 26), as [`SlidingModeController::qb`]: constant, or of the latest valid
+    /// evaluation.
     pub fn qb_inverse(&self) -> &OMatrix<T, M, M> {
         &self.qb_inv
     }
-    /// `‖Q B*‖₂`, the spectral norm (largest singular value) used in eq. (26) and (28).
+    /// `‖Q B*‖₂`, the spectral norm (largest singular value) used in eq. (26) and (28):
+    /// constant, or `‖QB*(t, z)‖₂` of the latest valid evaluation.
     pub fn qb_norm(&self) -> T {
         self.ctx.qb_norm
     }
-    /// The 2-norm condition number `σ_max/σ_min` of `Q B*`.
+    /// The 2-norm condition number `σ_max/σ_min` of `Q B*` (constant, or of the latest valid
+    /// evaluation).
     pub fn qb_condition(&self) -> f64 {
         self.condition
+    }
+    /// `true` when the model's `B*` is constant ([`NominalModel::constant_input`], read at
+    /// construction) and `(QB*)⁻¹`, `‖QB*‖` are construction-time values.
+    pub fn input_gain_is_constant(&self) -> bool {
+        self.varying.is_none()
     }
     /// The surface.
     pub fn surface(&self) -> &S {
@@ -419,7 +628,7 @@ where
     R: ReachingLaw<T>,
     N: Dim,
     M: Dim,
-    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M>,
+    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M> + Allocator<N, M>,
 {
     fn name(&self) -> &'static str {
         self.law.name()
@@ -437,7 +646,15 @@ where
         self.law.init(w0);
     }
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
-        self.compute_into(t, z, w, out.u, out.s, out.dw);
+        // decided at construction: a constant B* never enters the per-evaluation update
+        if self.varying.is_some() {
+            self.compute_varying(t, z, w, out.u, out.s, out.dw);
+        } else {
+            self.compute_into(t, z, w, out.u, out.s, out.dw);
+        }
+    }
+    fn fault(&self) -> Option<ControllerFault> {
+        self.fault
     }
     fn project(&self, w: &mut [T]) {
         self.law.project(w);
@@ -455,8 +672,109 @@ where
     R: ReachingLaw<T>,
     N: Dim,
     M: Dim,
-    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M>,
+    DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M> + Allocator<N, M>,
 {
+    /// [`Controller::compute`] for a state-dependent `B*(t, z)`: the per-evaluation update of
+    /// `QB*`, `(QB*)⁻¹` and `‖QB*‖` ([`SlidingModeController::update_input_gain`]), then the
+    /// same body as the constant case. On a fault: s is the surface's value, u is NaN, ẇ = 0.
+    #[inline(never)]
+    fn compute_varying(&mut self, t: T, z: &[T], w: &[T], u: &mut [T], s: &mut [T], dw: &mut [T]) {
+        match self.update_input_gain(t, z) {
+            Ok(()) => {
+                self.fault = None;
+                self.compute_into(t, z, w, u, s, dw);
+            }
+            Err(f) => {
+                self.fault = Some(f);
+                self.surface.value(z, s);
+                u.fill(T::lit(f64::NAN));
+                dw.fill(T::zero());
+            }
+        }
+    }
+
+    /// Forms `B*(t, z)`, checks it (finite, z1 rows zero: eq. 7), forms `QB*(t, z) = Q2 B2(t, z)`,
+    /// its extreme singular values and the condition check against `max_condition`, then its
+    /// inverse; stores `QB*`, `(QB*)⁻¹`, `‖QB*‖₂` (the law's context, eq. 26/28) and `cond₂`.
+    /// On an error nothing is stored.
+    fn update_input_gain(&mut self, t: T, z: &[T]) -> Result<(), ControllerFault> {
+        let Some(vg) = self.varying.as_mut() else {
+            return Ok(());
+        };
+        self.model.input_matrix_at(t, z, vg.bstar.as_mut_slice());
+        let (n, m) = vg.bstar.shape();
+        let k = n - m;
+        let mut scale = T::zero();
+        for (idx, &v) in vg.bstar.as_slice().iter().enumerate() {
+            if !v.is_finite() {
+                return Err(ControllerFault::NonFiniteInputMatrix {
+                    row: idx % n,
+                    col: idx / n,
+                    value: v.to_f64(),
+                });
+            }
+            let a = v.abs();
+            if a > scale {
+                scale = a;
+            }
+        }
+        let tol = T::lit(vg.regular_rel_tol) * scale;
+        for j in 0..m {
+            for i in 0..k {
+                let v = vg.bstar[(i, j)];
+                if v.abs() > tol {
+                    return Err(ControllerFault::NotRegularForm {
+                        row: i,
+                        col: j,
+                        value: v.to_f64(),
+                        tolerance: tol.to_f64(),
+                    });
+                }
+            }
+        }
+        // QB* = Q2 B2 (the z1 rows of B* vanish)
+        for j in 0..m {
+            for i in 0..m {
+                vg.qb_new[(i, j)] = if vg.q2_identity {
+                    vg.bstar[(k + i, j)]
+                } else {
+                    let mut acc = T::zero();
+                    for l in 0..m {
+                        acc += vg.q2[(i, l)] * vg.bstar[(k + l, j)];
+                    }
+                    acc
+                };
+            }
+        }
+        vg.work.copy_from(&vg.qb_new);
+        let (smax, smin) = extreme_singular_values(&mut vg.work);
+        let (smax_f, smin_f) = (smax.to_f64(), smin.to_f64());
+        let condition = if smin_f > 0.0 {
+            smax_f / smin_f
+        } else {
+            f64::INFINITY
+        };
+        let ill = ControllerFault::IllConditioned {
+            condition,
+            threshold: vg.max_condition,
+            sigma_floor: vg.min_sigma,
+            sigma_max: smax_f,
+            sigma_min: smin_f,
+        };
+        if !(condition <= vg.max_condition) || !(smin_f >= vg.min_sigma) {
+            return Err(ill);
+        }
+        vg.work.copy_from(&vg.qb_new);
+        if !gauss_jordan_inverse(&mut vg.work, &mut vg.inv_new) {
+            return Err(ill);
+        }
+        self.qb.copy_from(&vg.qb_new);
+        self.qb_inv.copy_from(&vg.inv_new);
+        self.ctx.qb_norm = smax;
+        self.condition = condition;
+        Ok(())
+    }
+
     /// The body of [`Controller::compute`], with the outputs as separate `&mut` arguments of a
     /// real (not inlined) call: only then does the compiler know that they do not alias the
     /// controller's own buffers (fields of the `ControlOutput` struct carry no such guarantee,

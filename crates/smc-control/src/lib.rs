@@ -25,6 +25,12 @@
 //!
 //! Actuator saturation with anti-windup: [`Saturation`] in [`ControllerOptions`].
 //!
+//! A state-dependent input gain `B*(t, z) = [0; B2(t, z)]`
+//! ([`smc_core::NominalModel::constant_input`] `= false`) is handled by every law: `QB*(t, z)`,
+//! its inverse and `‖QB*(t, z)‖` (eq. 26, 28) are formed per evaluation, and a singular or
+//! ill-conditioned `QB*(t, z)` is reported as a [`smc_core::ControllerFault`] through
+//! [`smc_core::Controller::fault`]. A constant `B*` keeps the construction-time values.
+//!
 //! `no_std` without the default `std` feature (fixed nalgebra sizes only then; `Dyn` sizes
 //! need an allocator).
 #![cfg_attr(not(feature = "std"), no_std)]

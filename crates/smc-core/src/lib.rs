@@ -63,7 +63,14 @@ impl Real for f32 {
 }
 
 /// The nominal (design) model a controller is built on: the control-affine regular form of
-/// eq. (5) without the lumped uncertainty, `ż = a(t, z) + B* u` with `a = A* z + B* f(z, t)`.
+/// eq. (5) without the lumped uncertainty, `ż = a(t, z) + B*(t, z) u` with
+/// `a = A* z + B* f(z, t)` and `B*(t, z) = [0; B2(t, z)]` (eq. 7).
+///
+/// The paper's `B*` is constant; a model whose input gain depends on time and state (a
+/// manipulator's inverse inertia, a gain-scheduled actuator) says so with
+/// [`NominalModel::constant_input`] `= false` and provides [`NominalModel::input_matrix_at`].
+/// Consumers that rely on a constant `B*` (construction-time `(QB*)⁻¹`, LMI designs) read
+/// `constant_input` once at construction.
 ///
 /// It is kept apart from the *truth* model ([`Plant`]) that a simulation integrates.
 pub trait NominalModel<T: Real> {
@@ -73,8 +80,24 @@ pub trait NominalModel<T: Real> {
     fn input_dim(&self) -> usize;
     /// The drift `a(t, z) = A* z + B* f(z, t)` of eq. (5), written into `out` (length n).
     fn drift(&self, t: T, z: &[T], out: &mut [T]);
-    /// The constant input matrix `B* = [0; B2]` of eq. (7), column-major n×m, into `out`.
+    /// The input matrix `B* = [0; B2]` of eq. (7), column-major n×m, into `out`. For a model
+    /// with [`NominalModel::constant_input`] `= false` this is its value at the model's
+    /// reference (design) point, which construction-time checks use; the value along a
+    /// trajectory is [`NominalModel::input_matrix_at`].
     fn input_matrix(&self, out: &mut [T]);
+    /// `B*(t, z) = [0; B2(t, z)]` (eq. 7 with a state-dependent `B2`), column-major n×m, into
+    /// `out`. Default: the constant [`NominalModel::input_matrix`]. Must not allocate.
+    #[inline]
+    fn input_matrix_at(&self, _t: T, _z: &[T], out: &mut [T]) {
+        self.input_matrix(out)
+    }
+    /// `true` (default) when `B*` does not depend on `(t, z)`, i.e.
+    /// [`NominalModel::input_matrix_at`] always equals [`NominalModel::input_matrix`]: then
+    /// `QB*`, `(QB*)⁻¹` and `‖QB*‖` of eq. (26)–(28) are computed once. Read once at
+    /// construction by consumers.
+    fn constant_input(&self) -> bool {
+        true
+    }
 }
 
 /// The nalgebra dimension types of a model (`Const<K>` for sizes fixed at compile time, `Dyn`
@@ -122,7 +145,8 @@ pub trait Disturbance<T: Real> {
 /// nonlinear part φ depends only on the first `unactuated_dim()` = n − m coordinates.
 ///
 /// Consequently the Jacobian is `∂s/∂z = Q + [∂φ/∂z1  0]` and, because `B* = [0; B2]`,
-/// `(∂s/∂z) B* = Q B*` is constant — the fact eq. (26) relies on.
+/// `(∂s/∂z) B* = Q B*` — the fact eq. (26) relies on; constant for a constant `B*`, and
+/// `Q2 B2(t, z)` (`= B2(t, z)` for `Q = [Υ I]`) for a state-dependent one.
 pub trait SlidingSurface<T: Real> {
     /// n, the length of z.
     fn state_dim(&self) -> usize;
@@ -163,6 +187,81 @@ pub struct ControlOutput<'a, T> {
     pub dw: &'a mut [T],
 }
 
+/// Why a controller could not produce an admissible input at one evaluation (reported by
+/// [`Controller::fault`]): with a state-dependent input matrix `B*(t, z)` the checks that a
+/// constant `B*` passes once at construction are made at every evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControllerFault {
+    /// `QB*(t, z)` (= `B2(t, z)` for `Q = [Υ I]`, eq. 26) is singular, its 2-norm condition
+    /// number `σ_max/σ_min` exceeds the controller's threshold, or `σ_min` is below the
+    /// controller's floor, so `(QB*)⁻¹` of eq. (26) does not exist numerically or is too large.
+    IllConditioned {
+        /// `σ_max/σ_min` (`∞` when `σ_min = 0`).
+        condition: f64,
+        /// The admissible maximum of the condition number.
+        threshold: f64,
+        /// The admissible minimum of `σ_min` (0 when only the condition number is checked).
+        sigma_floor: f64,
+        /// Largest singular value of `QB*(t, z)`.
+        sigma_max: f64,
+        /// Smallest singular value of `QB*(t, z)`.
+        sigma_min: f64,
+    },
+    /// A z1 row of `B*(t, z)` is not zero: the regular form of eq. (7) is lost, and with it
+    /// `(∂s/∂z) B* = Q B*`.
+    NotRegularForm {
+        /// Row (0-based, `< n − m`).
+        row: usize,
+        /// Column (0-based).
+        col: usize,
+        /// The entry.
+        value: f64,
+        /// The admissible magnitude (relative tolerance × max|B*|).
+        tolerance: f64,
+    },
+    /// An entry of `B*(t, z)` is NaN or infinite.
+    NonFiniteInputMatrix {
+        /// Row (0-based).
+        row: usize,
+        /// Column (0-based).
+        col: usize,
+        /// The entry.
+        value: f64,
+    },
+}
+
+impl core::fmt::Display for ControllerFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ControllerFault::IllConditioned {
+                condition,
+                threshold,
+                sigma_floor,
+                sigma_max,
+                sigma_min,
+            } => write!(
+                f,
+                "QB*(t, z) is singular or ill-conditioned: σ_min = {sigma_min:e}, \
+                 σ_max = {sigma_max:e}, cond₂ = {condition:e} (admissible: cond₂ ≤ {threshold:e}, \
+                 σ_min ≥ {sigma_floor:e})"
+            ),
+            ControllerFault::NotRegularForm {
+                row,
+                col,
+                value,
+                tolerance,
+            } => write!(
+                f,
+                "B*(t, z) is not in regular form: B*[{row}][{col}] = {value:e} \
+                 (|.| > {tolerance:e}) on a z1 row"
+            ),
+            ControllerFault::NonFiniteInputMatrix { row, col, value } => {
+                write!(f, "B*(t, z)[{row}][{col}] = {value} is not finite")
+            }
+        }
+    }
+}
+
 /// A feedback law with memory held outside itself (see the crate docs).
 ///
 /// Continuous mode: the simulator integrates `[z; w]` with `ẇ` from [`Controller::compute`].
@@ -196,6 +295,14 @@ pub trait Controller<T: Real> {
     fn project(&self, _w: &mut [T]) {}
     /// The label of memory component `i` (0-based).
     fn memory_label(&self, i: usize) -> StateLabel;
+    /// The fault of the latest [`Controller::compute`], if that evaluation could not produce an
+    /// admissible input (e.g. `QB*(t, z)` singular along the trajectory); `None` (default) when
+    /// it was valid. A faulted evaluation writes a non-finite u, so that a caller that never
+    /// asks cannot apply it unnoticed. Simulators check it after each evaluation and stop with
+    /// the time, the state and this reason.
+    fn fault(&self) -> Option<ControllerFault> {
+        None
+    }
 }
 
 /// Boxed trait objects forward to their contents, so a scenario file can choose parts at run time
@@ -218,6 +325,12 @@ mod boxed {
         }
         fn input_matrix(&self, out: &mut [T]) {
             (**self).input_matrix(out)
+        }
+        fn input_matrix_at(&self, t: T, z: &[T], out: &mut [T]) {
+            (**self).input_matrix_at(t, z, out)
+        }
+        fn constant_input(&self) -> bool {
+            (**self).constant_input()
         }
     }
 
@@ -329,6 +442,9 @@ mod boxed {
         }
         fn memory_label(&self, i: usize) -> StateLabel {
             (**self).memory_label(i)
+        }
+        fn fault(&self) -> Option<ControllerFault> {
+            (**self).fault()
         }
     }
 }

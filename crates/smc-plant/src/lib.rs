@@ -8,6 +8,10 @@
 //! ```
 //!
 //! * [`RegularFormModel`] is the nominal part `A* z + B* f(t, z)` with a [`Nonlinearity`] f.
+//! * [`ControlAffineModel`] is a model `ż = a(t, z) + [0; B2(t, z)] u` given by two functions,
+//!   with a **state-dependent input gain** `B2(t, z)` (e.g. a manipulator's inverse inertia);
+//!   as a truth model in [`UncertainPlant`] it makes a wrong input gain (payload) part of the
+//!   uncertainty.
 //! * [`UncertainPlant`] composes **any** nominal model with **any** disturbance into the truth
 //!   model; disturbances see `(t, z, u, s)` through [`smc_core::PlantInput`], so the paper's
 //!   Lorenz uncertainty, scaled by ‖s‖^(1/2), is expressible. Adapters change a disturbance
@@ -29,6 +33,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
+mod affine;
 mod disturbance;
 mod error;
 #[cfg(feature = "linalg")]
@@ -37,6 +42,7 @@ mod model;
 pub mod systems;
 mod truth;
 
+pub use affine::ControlAffineModel;
 pub use disturbance::{FnDisturbance, NoDisturbance, PlusInputGain, SurfaceScaled, TimeScaled};
 pub use error::PlantError;
 #[cfg(feature = "linalg")]

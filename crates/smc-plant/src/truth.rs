@@ -5,12 +5,16 @@ use smc_core::{Disturbance, NominalModel, Plant, PlantInput, Real};
 
 use crate::{error::PlantError, model::ModelDims};
 
-/// The truth model of eq. (5): `ż = a(t, z) + B* (u + d(t, z, u, s))`, composed from any
-/// nominal model (drift `a` and input matrix `B*`) and any [`Disturbance`].
+/// The truth model of eq. (5): `ż = a(t, z) + B*(t, z) (u + d(t, z, u, s))`, composed from
+/// any model (drift `a` and input matrix `B*`) and any [`Disturbance`].
 ///
-/// `B*` is copied from the model once at construction; `rhs` allocates nothing (the
-/// disturbance is evaluated into a buffer held here). The disturbance sees the input
-/// `(u, s)`: see [`PlantInput`].
+/// A constant `B*` is copied from the model once at construction. A model with
+/// [`NominalModel::constant_input`] `= false` (e.g. a [`crate::ControlAffineModel`]) has
+/// `B*(t, z)` evaluated at every `rhs` ([`NominalModel::input_matrix_at`]), so a truth model
+/// whose input gain differs from the controller's nominal one — a manipulator carrying another
+/// payload than the design assumed — makes the input-gain mismatch part of the uncertainty.
+/// `rhs` allocates nothing (the disturbance and `B*(t, z)` are evaluated into buffers held
+/// here). The disturbance sees the input `(u, s)`: see [`PlantInput`].
 #[derive(Clone, Debug)]
 pub struct UncertainPlant<T: Real, Mo: ModelDims, D>
 where
@@ -21,6 +25,8 @@ where
     b: OMatrix<T, Mo::N, Mo::M>,
     /// `B* = [0; I]` exactly (both of the paper's examples): `ż2 += u + d`.
     b_unit: bool,
+    /// `B*(t, z)` is re-evaluated at every `rhs` (the model's `constant_input()` is `false`).
+    b_varying: bool,
     d: OVector<T, Mo::M>,
 }
 
@@ -49,7 +55,9 @@ where
         let mut b = OMatrix::<T, Mo::N, Mo::M>::zeros_generic(nd, md);
         model.input_matrix(b.as_mut_slice());
         let (n, m) = b.shape();
-        let b_unit = m <= n
+        let b_varying = !model.constant_input();
+        let b_unit = !b_varying
+            && m <= n
             && (0..m).all(|j| {
                 (0..n).all(|i| b[(i, j)] == if i == n - m + j { T::one() } else { T::zero() })
             });
@@ -58,6 +66,7 @@ where
             dist,
             b,
             b_unit,
+            b_varying,
             d: OVector::<T, Mo::M>::zeros_generic(md, U1),
         }
     }
@@ -77,7 +86,8 @@ where
         &mut self.dist
     }
 
-    /// `B*` (n×m) as copied from the model.
+    /// `B*` (n×m) as copied from the model at construction; for a state-dependent model, the
+    /// `B*(t, z)` of the latest `rhs` (at construction: the model's reference value).
     pub fn input_matrix(&self) -> &OMatrix<T, Mo::N, Mo::M> {
         &self.b
     }
@@ -106,11 +116,14 @@ where
         self.model.input_dim()
     }
 
-    /// `ż = a(t, z) + B* (u + d(t, z, u, s))` (eq. 5). Requires `input.u.len() = m`.
+    /// `ż = a(t, z) + B*(t, z) (u + d(t, z, u, s))` (eq. 5). Requires `input.u.len() = m`.
     fn rhs(&mut self, t: T, z: &[T], input: PlantInput<'_, T>, dz: &mut [T]) {
         debug_assert_eq!(input.u.len(), self.d.len(), "u must have length m");
         self.model.drift(t, z, dz);
         self.dist.eval(t, z, input, self.d.as_mut_slice());
+        if self.b_varying {
+            self.model.input_matrix_at(t, z, self.b.as_mut_slice());
+        }
         // n as a compile-time constant for a `Const` state dimension (the loop unrolls).
         let n = <Mo::N as nalgebra::Dim>::try_to_usize().unwrap_or(dz.len());
         let dz = &mut dz[..n];

@@ -4,7 +4,7 @@
 use smc_core::{ControlOutput, Controller, Plant, PlantInput};
 use smc_integrate::OdeSystem;
 
-use crate::error::ConfigError;
+use crate::error::{ConfigError, Fault};
 
 /// A non-finite control value seen inside a right-hand side evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +47,11 @@ pub struct ClosedLoop<P, C> {
     dw_held: Vec<f64>,
     /// First non-finite control value seen in a right-hand side since the last reset.
     control_fault: Option<ControlFaultMark>,
+    /// First controller fault ([`Controller::fault`]) since the last reset, with its time; the
+    /// state and memory of that evaluation are in `fault_z`, `fault_w` (preallocated).
+    controller_fault: Option<(f64, smc_core::ControllerFault)>,
+    fault_z: Vec<f64>,
+    fault_w: Vec<f64>,
 }
 
 impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
@@ -89,6 +94,9 @@ impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
             s_held: vec![0.0; m],
             dw_held: vec![0.0; q],
             control_fault: None,
+            controller_fault: None,
+            fault_z: vec![0.0; n],
+            fault_w: vec![0.0; q],
         })
     }
 
@@ -180,7 +188,38 @@ impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
                 dw: &mut self.dw,
             },
         );
+        self.note_controller_fault(t, z, w);
         (&self.u, &self.s)
+    }
+
+    /// u and s of the latest [`ClosedLoop::evaluate`].
+    pub fn output(&self) -> (&[f64], &[f64]) {
+        (&self.u, &self.s)
+    }
+
+    /// Records the controller's fault of the evaluation just made at `(t, z, w)`, unless one is
+    /// already recorded.
+    #[inline]
+    fn note_controller_fault(&mut self, t: f64, z: &[f64], w: &[f64]) {
+        if self.controller_fault.is_none() {
+            if let Some(reason) = self.controller.fault() {
+                self.controller_fault = Some((t, reason));
+                self.fault_z.copy_from_slice(z);
+                self.fault_w.copy_from_slice(w);
+            }
+        }
+    }
+
+    /// The first controller fault ([`Controller::fault`]) seen by an evaluation (right-hand
+    /// side, grid point or sample) since the last [`ClosedLoop::clear_control_fault`], as a
+    /// [`Fault::Controller`] naming the time, state and memory of that evaluation.
+    pub fn controller_fault(&self) -> Option<Fault> {
+        self.controller_fault.map(|(t, reason)| Fault::Controller {
+            t,
+            z: self.fault_z.clone(),
+            w: self.fault_w.clone(),
+            reason,
+        })
     }
 
     /// Applies [`Controller::project`] to the memory part of `y`.
@@ -194,9 +233,11 @@ impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
         self.control_fault
     }
 
-    /// Forgets a recorded non-finite control value (done before each step).
+    /// Forgets a recorded non-finite control value and controller fault (done before each
+    /// step).
     pub fn clear_control_fault(&mut self) {
         self.control_fault = None;
+        self.controller_fault = None;
     }
 
     /// Sampled-data mode, at a sample instant: evaluates the controller once at `(t, z, w)` and
@@ -212,6 +253,7 @@ impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
                 dw: &mut self.dw_held,
             },
         );
+        self.note_controller_fault(t, z, w);
         first_non_finite(&self.u_held)
     }
 
@@ -282,6 +324,7 @@ impl<P: Plant<f64>, C: Controller<f64>> OdeSystem for ClosedLoop<P, C> {
                 dw,
             },
         );
+        self.note_controller_fault(t, z, w);
         if self.control_fault.is_none() {
             if let Some((index, value)) = first_non_finite(&self.u) {
                 self.control_fault = Some(ControlFaultMark { t, index, value });

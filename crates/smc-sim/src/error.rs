@@ -161,6 +161,22 @@ pub enum Fault {
         /// The budget in seconds.
         budget: f64,
     },
+    /// The controller reported that it could not produce an admissible input
+    /// ([`smc_core::Controller::fault`]), e.g. `QB*(t, z) = B2(t, z)` singular or ill-conditioned
+    /// along the trajectory (eq. 26 needs `(QB*)⁻¹`). The first faulted evaluation is named:
+    /// it may be an integrator stage (trial point) inside the step that was rejected.
+    #[error("controller fault at t = {t}: {reason}; z = {z:?}, w = {w:?}")]
+    Controller {
+        /// Time of the faulted evaluation.
+        t: f64,
+        /// Plant state of that evaluation.
+        z: Vec<f64>,
+        /// Controller memory of that evaluation.
+        w: Vec<f64>,
+        /// The controller's reason (σ_min and the condition number for an ill-conditioned
+        /// `QB*`).
+        reason: smc_core::ControllerFault,
+    },
     /// Any other integrator error (dimension mismatch between the stepper and the system,
     /// invalid stepper parameter), reported at time `t`.
     #[error("integrator error at t = {t}: {source}")]
@@ -182,6 +198,7 @@ impl Fault {
             | Fault::StepUnderflow { t, .. }
             | Fault::StepBudgetExhausted { t, .. }
             | Fault::WallBudgetExhausted { t, .. }
+            | Fault::Controller { t, .. }
             | Fault::Integrator { t, .. } => *t,
         }
     }

@@ -392,7 +392,14 @@ impl Run<'_> {
             // grid point due at the current time
             if self.opts.grid_time(kg) <= self.t + self.tol(dt_out) {
                 self.controller_evals += 1;
-                let (u, s) = cl.evaluate(self.t, &self.y);
+                cl.clear_control_fault();
+                cl.evaluate(self.t, &self.y);
+                if let Some(f) = cl.controller_fault() {
+                    self.t_prev = self.t;
+                    self.y_prev.copy_from_slice(&self.y);
+                    return StopReason::Fault(f);
+                }
+                let (u, s) = cl.output();
                 if let Some((i, v)) = first_non_finite(u) {
                     self.t_prev = self.t;
                     self.y_prev.copy_from_slice(&self.y);
@@ -414,6 +421,11 @@ impl Run<'_> {
                 cl.clear_control_fault();
                 let res = stepper.step(cl, self.t, &mut self.y, target);
                 self.steps += 1;
+                // a controller fault in any stage (its u was NaN) takes precedence
+                if let Some(f) = cl.controller_fault() {
+                    self.restore();
+                    return StopReason::Fault(f);
+                }
                 match res {
                     Ok(tn) => {
                         if let Err(f) = self.accept_time(tn, target, tol) {
@@ -477,7 +489,12 @@ impl Run<'_> {
                 }
                 self.controller_evals += 1;
                 let (z, w) = self.y.split_at(n);
-                if let Some((i, v)) = cl.sample(self.t, z, w) {
+                cl.clear_control_fault();
+                let bad_u = cl.sample(self.t, z, w);
+                if let Some(f) = cl.controller_fault() {
+                    return StopReason::Fault(f);
+                }
+                if let Some((i, v)) = bad_u {
                     return StopReason::Fault(self.non_finite(self.t, Component::Control(i), v));
                 }
                 if let Some((i, v)) = first_non_finite(cl.held().2) {

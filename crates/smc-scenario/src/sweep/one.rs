@@ -21,6 +21,7 @@ pub fn fault_class(f: &Fault) -> &'static str {
         Fault::StepBudgetExhausted { .. } => "step-budget",
         Fault::WallBudgetExhausted { .. } => "wall-budget",
         Fault::Integrator { .. } => "integrator",
+        Fault::Controller { .. } => "controller",
     }
 }
 

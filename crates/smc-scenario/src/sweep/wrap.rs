@@ -82,4 +82,7 @@ impl<C: Controller<f64>> Controller<f64> for NoisyController<C> {
     fn memory_label(&self, i: usize) -> StateLabel {
         self.inner.memory_label(i)
     }
+    fn fault(&self) -> Option<smc_core::ControllerFault> {
+        self.inner.fault()
+    }
 }
