@@ -23,19 +23,16 @@ use smc::control::{PaperAsta, PaperAstaGains, SlidingModeController};
 use smc::plant::{ControlAffineModel, NoDisturbance, UncertainPlant};
 use smc::surface::NonlinearSurface;
 
+/// A drift or input-gain function.
+type Fp = fn(f64, &[f64], &mut [f64]);
+
 /// The Lorenz drift with a state-dependent input gain
 /// `B2(z) = [[1.5 + 0.5 sin z1, 0.3 z2 / (1 + z2²)], [0.2 cos z3, 1.2]]`, as a
 /// `ControlAffineModel` of dimension types `N`, `M` (fixed or `Dyn`).
 fn varying_lorenz<N: nalgebra::Dim, M: nalgebra::Dim>(
     n: N,
     m: M,
-) -> ControlAffineModel<
-    f64,
-    N,
-    M,
-    impl Fn(f64, &[f64], &mut [f64]) + Clone,
-    impl Fn(f64, &[f64], &mut [f64]) + Clone,
->
+) -> ControlAffineModel<f64, N, M, Fp, Fp>
 where
     nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<N>,
 {
@@ -50,7 +47,7 @@ where
         b[2] = 0.3 * z[1] / (1.0 + z[1] * z[1]);
         b[3] = 1.2;
     };
-    ControlAffineModel::new(n, m, drift, b2).unwrap()
+    ControlAffineModel::new(n, m, drift as Fp, b2 as Fp).unwrap()
 }
 
 #[global_allocator]

@@ -5,9 +5,9 @@
 //! `B2(t, z) = B2⁰ diag(1 + 0.4 sin(g_iᵀz + t))` and random states, σ, κ̂, gains and a
 //! disturbance with ‖d‖ ≤ κ‖s‖^(1/2) (eq. 25), u from `compute` is applied to the true plant
 //! `ż = A*z + B*(t, z)(f + u + d)` and
-//! * eq. (32) with the state-dependent gain: ṡ = −(k1 + ‖B2(t,z)‖κ̂)‖s‖^(−1/2)s − k3 s + σ
-//!   + B2(t, z) d, to 1e-9 relative; κ̂̇ = ‖B2(t, z)‖‖s‖^(1/2)/(2δ) (eq. 28 with the current
-//!   norm);
+//! * eq. (32) with the state-dependent gain, to 1e-9 relative:
+//!   ṡ = −(k1 + ‖B2(t,z)‖κ̂)‖s‖^(−1/2)s − k3 s + σ + B2(t, z) d; and
+//!   κ̂̇ = ‖B2(t, z)‖‖s‖^(1/2)/(2δ) (eq. 28 with the current norm);
 //! * Theorem 2, eq. (38): V̇2 ≤ −(k1‖s‖^(1/2) + k3‖s‖)/2, and its margin is exactly
 //!   ½(‖B2ᵀŝ‖ − ‖B2‖)κ‖s‖^(1/2) for the worst-case direction (the per-step ‖QB*(t, z)‖ of the
 //!   law is what makes the bound hold pointwise);
