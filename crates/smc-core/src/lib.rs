@@ -297,9 +297,10 @@ pub trait Controller<T: Real> {
     fn memory_label(&self, i: usize) -> StateLabel;
     /// The fault of the latest [`Controller::compute`], if that evaluation could not produce an
     /// admissible input (e.g. `QB*(t, z)` singular along the trajectory); `None` (default) when
-    /// it was valid. A faulted evaluation writes a non-finite u, so that a caller that never
-    /// asks cannot apply it unnoticed. Simulators check it after each evaluation and stop with
-    /// the time, the state and this reason.
+    /// it was valid. A faulted evaluation **must** write a non-finite u (NaN), so that a caller
+    /// that never asks cannot apply it unnoticed; `smc-sim` checks `fault()` after every grid
+    /// and sample evaluation and, inside integrator stages, when u is non-finite, and stops
+    /// with the time, the state and this reason.
     fn fault(&self) -> Option<ControllerFault> {
         None
     }

@@ -324,10 +324,12 @@ impl<P: Plant<f64>, C: Controller<f64>> OdeSystem for ClosedLoop<P, C> {
                 dw,
             },
         );
-        self.note_controller_fault(t, z, w);
+        // a faulted evaluation writes a non-finite u (the contract of `Controller::fault`), so
+        // the fault is looked up only then: nothing is added to the per-stage hot path
         if self.control_fault.is_none() {
             if let Some((index, value)) = first_non_finite(&self.u) {
                 self.control_fault = Some(ControlFaultMark { t, index, value });
+                self.note_controller_fault(t, z, w);
             }
         }
         self.plant.rhs(
