@@ -121,9 +121,6 @@ where
         debug_assert_eq!(input.u.len(), self.d.len(), "u must have length m");
         self.model.drift(t, z, dz);
         self.dist.eval(t, z, input, self.d.as_mut_slice());
-        if self.b_varying {
-            self.model.input_matrix_at(t, z, self.b.as_mut_slice());
-        }
         // n as a compile-time constant for a `Const` state dimension (the loop unrolls).
         let n = <Mo::N as nalgebra::Dim>::try_to_usize().unwrap_or(dz.len());
         let dz = &mut dz[..n];
@@ -134,6 +131,10 @@ where
                 *dzi += input.u[j] + self.d[j];
             }
             return;
+        }
+        // never together with `b_unit`: the paper's `B* = [0; I]` path above is unchanged
+        if self.b_varying {
+            self.model.input_matrix_at(t, z, self.b.as_mut_slice());
         }
         for j in 0..self.d.len() {
             let w = input.u[j] + self.d[j];
