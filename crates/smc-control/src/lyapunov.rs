@@ -278,7 +278,7 @@ mod loop_rate {
         R: ReachingLaw<T>,
         N: Dim,
         M: Dim,
-        DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M>,
+        DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M> + Allocator<N, M>,
     {
         let n = controller.state_dim();
         let m = controller.input_dim();
@@ -317,7 +317,7 @@ mod loop_rate {
         let mut mismatch = vec![zero; n];
         model.drift(t, z, &mut mismatch);
         let mut b = vec![zero; n * m];
-        model.input_matrix(&mut b);
+        model.input_matrix_at(t, z, &mut b);
         for i in 0..n {
             let mut bu = zero;
             for j in 0..m {
@@ -426,7 +426,7 @@ mod loop_rate {
         R: ReachingLaw<f64>,
         N: Dim,
         M: Dim,
-        DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M>,
+        DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M> + Allocator<N, M>,
     {
         let n = controller.state_dim();
         for (what, v) in [("StateBox::lo", &region.lo), ("StateBox::hi", &region.hi)] {
