@@ -1012,7 +1012,11 @@ fn t_final_override_beyond_the_limits_is_bad_input() {
     ]);
     assert_eq!(code(&o), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("simulation.t_final"), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--t-final 1000000000"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--t-final 1000000000"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists());
 }
 

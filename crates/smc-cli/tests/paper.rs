@@ -196,7 +196,11 @@ fn paper_with_a_missing_scenario_dir_fails_without_output() {
         .arg(&empty)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2), "a missing scenario file is bad input");
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a missing scenario file is bad input"
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("duffing.toml"), "{err}");
     assert!(!Path::new(&out).exists(), "output left behind");

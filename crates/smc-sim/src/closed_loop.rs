@@ -198,8 +198,10 @@ impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
     }
 
     /// Records the controller's fault of the evaluation just made at `(t, z, w)`, unless one is
-    /// already recorded.
-    #[inline]
+    /// already recorded. Out of line and cold: inside right-hand sides it is reached only after
+    /// a non-finite u, and the stage code stays as small as without it.
+    #[cold]
+    #[inline(never)]
     fn note_controller_fault(&mut self, t: f64, z: &[f64], w: &[f64]) {
         if self.controller_fault.is_none() {
             if let Some(reason) = self.controller.fault() {

@@ -7,6 +7,15 @@ use core::fmt;
 /// initial condition. Nothing was simulated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
+    /// The record of the output grid cannot be allocated (never reserved beyond what the
+    /// machine provides: the run is refused instead of aborting the process).
+    #[error("the record of {points} output points needs {bytes} bytes, which cannot be allocated: use a larger dt_out")]
+    RecordTooLarge {
+        /// Grid points.
+        points: usize,
+        /// Bytes asked for.
+        bytes: u128,
+    },
     /// Two parts disagree on a dimension.
     #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
     DimensionMismatch {
@@ -68,7 +77,7 @@ impl ConfigError {
     pub fn option(&self) -> Option<&'static str> {
         match self {
             ConfigError::InvalidOption { name, .. } => Some(name),
-            ConfigError::GridTooLarge { .. } => Some("dt_out"),
+            ConfigError::GridTooLarge { .. } | ConfigError::RecordTooLarge { .. } => Some("dt_out"),
             ConfigError::InitialBeyondBound { .. } => Some("divergence_bound"),
             ConfigError::DimensionMismatch { .. } | ConfigError::NonFiniteInitial { .. } => None,
         }

@@ -62,6 +62,30 @@ impl Record {
         }
     }
 
+    /// [`Record::with_capacity`], but an allocation the machine cannot provide (or whose size
+    /// overflows) is an error instead of an abort; returns the number of bytes asked for.
+    pub fn try_with_capacity(
+        points: usize,
+        n: usize,
+        m: usize,
+        q: usize,
+        labels: Vec<StateLabel>,
+    ) -> Result<Self, u128> {
+        let bytes = points as u128 * (1 + n + 2 * m + q) as u128 * 8;
+        let mut r = Self::with_capacity(0, n, m, q, labels);
+        let ok = (|| {
+            r.t.try_reserve_exact(points).ok()?;
+            r.z.try_reserve_exact(points.checked_mul(n)?).ok()?;
+            r.u.try_reserve_exact(points.checked_mul(m)?).ok()?;
+            r.s.try_reserve_exact(points.checked_mul(m)?).ok()?;
+            r.w.try_reserve_exact(points.checked_mul(q)?).ok()
+        })();
+        match ok {
+            Some(()) => Ok(r),
+            None => Err(bytes),
+        }
+    }
+
     /// Appends a row (no allocation while within the capacity given at construction).
     /// Slices must have lengths n, m, m, q.
     pub fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]) {

@@ -149,8 +149,9 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
         let labels = (0..q)
             .map(|i| self.cl.controller().memory_label(i))
             .collect();
-        let record =
-            Record::with_capacity(self.opts.grid_points(), n, self.cl.input_dim(), q, labels);
+        let points = self.opts.grid_points();
+        let record = Record::try_with_capacity(points, n, self.cl.input_dim(), q, labels)
+            .map_err(|bytes| ConfigError::RecordTooLarge { points, bytes })?;
         let st0 = stats_of(stepper);
         let mut run = Run {
             opts: self.opts,

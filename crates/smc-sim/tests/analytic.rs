@@ -701,3 +701,14 @@ fn final_kappa_hat_is_taken_from_the_labelled_memory() {
     assert_eq!(out.metrics.final_kappa_hat, Some(out.final_w[0]));
     assert!(out.final_w[0] > 1.0);
 }
+
+/// A record the machine cannot hold is refused (`ConfigError::RecordTooLarge`), never an abort:
+/// the reservation is fallible.
+#[test]
+fn record_beyond_memory_is_a_config_error() {
+    let labels = Vec::new();
+    let r = smc_sim::Record::try_with_capacity(usize::MAX / 4, 1000, 1000, 0, labels);
+    assert!(r.is_err());
+    let ok = smc_sim::Record::try_with_capacity(10, 2, 1, 2, Vec::new());
+    assert!(ok.is_ok());
+}
