@@ -335,7 +335,7 @@ pub struct RawSimulation {
 }
 
 /// `[sweep]`: the parts of the scenario that `smc sweep` draws at random per run
-/// (checked into [`crate::sweep::SweepSpec`]). Ranges are `[lo, hi]`, drawn uniformly.
+/// (checked into [`crate::spec::SweepSpec`]). Ranges are `[lo, hi]`, drawn uniformly.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSweep {

@@ -3,7 +3,7 @@
 //! sample period and a parameter mismatch between the nominal model the controller is designed
 //! on and the truth plant.
 //!
-//! * Run `i` uses its own generator seeded by [`draw::run_seed`]`(S, i)`: results depend on
+//! * Run `i` uses its own generator seeded by [`smc_scenario::sweep::draw::run_seed`]`(S, i)`: results depend on
 //!   `(scenario, S, i)` only, not on the thread count (rayon's global pool, so
 //!   `RAYON_NUM_THREADS` applies) or on the shard layout.
 //! * `--shard K/N` runs the indices `i ≡ K (mod N)`, K = 0..N−1 (a job array's index);
@@ -14,7 +14,7 @@
 //!   renamed), then `summary.json` and the figures are written and the journal is removed.
 //! * A run that faults or cannot be built is a failed row with its reason; the sweep goes on.
 //!
-//! * A sweep is identified by its *effective* scenario ([`smc_scenario::sweep::identity`]:
+//! * A sweep is identified by its *effective* scenario ([`mod@smc_scenario::sweep::identity`]:
 //!   every override such as `--t-final` applied, the file's text and comments left out), its
 //!   seed, its shard and its `runs.csv` header. `--resume` and [`merge`] refuse directories that
 //!   differ in any of these and name what differs (the horizon `t_final` in clear). A manifest

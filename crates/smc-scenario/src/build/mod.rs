@@ -536,7 +536,7 @@ fn observer_key(sc: &Scenario) -> &'static str {
 }
 
 /// `max Re λ(−L B*)` of an SMC-NDO design ([`smc_linalg::spectral_abscissa`]), as a bad-input
-/// error at [`observer_key`] when the bounded eigenvalue iteration does not converge.
+/// error at the observer's key (`controller.observer_gain` when the file gives L, else B's) when the bounded eigenvalue iteration does not converge.
 pub fn ndo_observer_abscissa(
     sc: &Scenario,
     params: &SmcNdoParams,
