@@ -292,7 +292,6 @@ impl StagedDir {
     pub fn create(target: &Path) -> Result<Self, OutputError> {
         let shown = target.to_path_buf();
         let target = resolve(target)?;
-        check_replaceable(&target)?;
         let parent = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -302,6 +301,9 @@ impl StagedDir {
             .file_name()
             .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
         let lock = DirLock::acquire(&shown, &parent, &name)?;
+        // Under the lock: another writer's commit moves the target away for a moment, so
+        // looking at it before holding the lock could see it half-replaced.
+        check_replaceable(&target)?;
         remove_stale(&parent);
         let staging = parent.join(format!(".{name}.partial-{}", unique()));
         fs::create_dir(&staging).map_err(io_err(&staging))?;
