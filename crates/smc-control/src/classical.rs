@@ -13,6 +13,7 @@ use core::ops::Range;
 use smc_core::{sgn, sig_half, Real, StateLabel};
 
 use crate::error::{check_dim, non_negative, positive, to_real, ControlError};
+use crate::implicit::{scalar_sat, scalar_sign, scalar_sta, scalar_tanh};
 use crate::law::{indexed, LawContext, ReachingLaw};
 
 /// The switching function `ψ` of a first-order law `r = K ψ(s) + q s`; one definition for
@@ -87,6 +88,43 @@ impl<T: Real> ReachingLaw<T> for FirstOrderSmc<T> {
         for (ri, &si) in r.iter_mut().zip(s) {
             let psi = self.kind.eval_with_width(si, self.phi);
             *ri = self.k * psi + self.q * si;
+        }
+    }
+    fn supports_implicit(&self) -> bool {
+        true
+    }
+    /// Acary & Brogliato (2010): per component `(1 + ts q) ŝ⁺ + ts K ψ(ŝ⁺) = s` with the
+    /// set-valued sign ([`crate::implicit::scalar_sign`], soft thresholding), the boundary
+    /// layer ([`crate::implicit::scalar_sat`], closed form) or tanh
+    /// ([`crate::implicit::scalar_tanh`], bounded Newton); `r = (s − ŝ⁺)/ts` written as
+    /// `K ψ(ŝ⁺) + q ŝ⁺`. No memory, no reconstruction (`ρ̂` is ignored).
+    fn implicit_step(
+        &mut self,
+        _ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        _rho_hat: &[T],
+        _w: &[T],
+        r: &mut [T],
+        _dw: &mut [T],
+    ) {
+        let a = T::one() + ts * self.q;
+        let c = ts * self.k;
+        for (ri, &si) in r.iter_mut().zip(s) {
+            *ri = match self.kind {
+                Switching::Sign => {
+                    let (y, z) = scalar_sign(si, a, c);
+                    self.k * z + self.q * y
+                }
+                Switching::Saturation { .. } => {
+                    let y = scalar_sat(si, a, c, self.phi);
+                    self.k * smc_core::sat(y, self.phi) + self.q * y
+                }
+                Switching::Tanh { .. } => {
+                    let (y, _) = scalar_tanh(si, a, c, self.phi);
+                    self.k * (y / self.phi).tanh() + self.q * y
+                }
+            };
         }
     }
     fn memory_label(&self, _i: usize) -> StateLabel {
@@ -291,6 +329,46 @@ impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
     fn integral_offset(&self) -> Option<usize> {
         Some(0)
     }
+    fn supports_implicit(&self) -> bool {
+        true
+    }
+    /// Backward Euler per component: `p = s + ts(v + ρ̂)`, `(ŝ⁺, ζ)` from
+    /// [`crate::implicit::scalar_sta`]`(p, 1, ts k1, ts² k2)`, `v⁺ = v − ts k2 ζ`,
+    /// `r = k1 sig^(1/2)(ŝ⁺) − v⁺`.
+    fn implicit_step(
+        &mut self,
+        _ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        rho_hat: &[T],
+        w: &[T],
+        r: &mut [T],
+        dw: &mut [T],
+    ) {
+        let c = ts * ts * self.k2;
+        for i in 0..self.m {
+            let p = s[i] + ts * (w[i] + rho_hat[i]);
+            let (y, zeta) = scalar_sta(p, T::one(), ts * self.k1, c);
+            dw[i] = -self.k2 * zeta;
+            r[i] = self.k1 * sig_half(y) - (w[i] + ts * dw[i]);
+        }
+    }
+    /// Conditioning: `v⁺ = k1 sig^(1/2)(s̄⁺) − r̄`.
+    fn implicit_condition(
+        &mut self,
+        _ctx: &LawContext<T>,
+        ts: T,
+        _s: &[T],
+        s_next: &[T],
+        r_bar: &[T],
+        _adapt: bool,
+        w: &[T],
+        dw: &mut [T],
+    ) {
+        for i in 0..self.m {
+            dw[i] = (self.k1 * sig_half(s_next[i]) - r_bar[i] - w[i]) / ts;
+        }
+    }
 }
 
 /// Parameters of the adaptive-gain super-twisting law of Shtessel, Taleb & Plestan (2012).
@@ -426,6 +504,63 @@ impl<T: Real> ReachingLaw<T> for AdaptiveSuperTwisting<T> {
     }
     fn adaptation_range(&self) -> Range<usize> {
         self.m..2 * self.m
+    }
+    fn supports_implicit(&self) -> bool {
+        true
+    }
+    /// Semi-implicit: `α⁺ = α + ts α̇(s, α)` explicitly (the gain law is discontinuous in
+    /// `|s| − μ`; its rate is bounded by `max(ω1 sqrt(γ1/2), η)`), then the super-twisting part
+    /// implicitly with `k1 = α⁺`, `k2 = β(α⁺)/2` as [`SuperTwisting`]'s implicit step.
+    fn implicit_step(
+        &mut self,
+        ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        rho_hat: &[T],
+        w: &[T],
+        r: &mut [T],
+        dw: &mut [T],
+    ) {
+        let m = self.m;
+        // the explicit rates of α (and v, overwritten below)
+        self.eval(ctx, s, w, r, dw);
+        let half = T::lit(0.5);
+        for i in 0..m {
+            let alpha = w[m + i] + ts * dw[m + i];
+            let k2 = half * self.beta(alpha);
+            let p = s[i] + ts * (w[i] + rho_hat[i]);
+            let (y, zeta) = scalar_sta(p, T::one(), ts * alpha, ts * ts * k2);
+            dw[i] = -k2 * zeta;
+            r[i] = alpha * sig_half(y) - (w[i] + ts * dw[i]);
+        }
+    }
+    /// Conditioning: `α⁺` as in the implicit step (or frozen), `v⁺ = α⁺ sig^(1/2)(s̄⁺) − r̄`.
+    fn implicit_condition(
+        &mut self,
+        ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        s_next: &[T],
+        r_bar: &[T],
+        adapt: bool,
+        w: &[T],
+        dw: &mut [T],
+    ) {
+        let m = self.m;
+        for i in 0..m {
+            let alpha = w[m + i];
+            let rate = if !adapt {
+                T::zero()
+            } else if alpha > self.alpha_min {
+                self.rate * sgn(s[i].abs() - self.mu)
+            } else {
+                self.eta
+            };
+            let _ = ctx;
+            dw[m + i] = rate;
+            let alpha_next = alpha + ts * rate;
+            dw[i] = (alpha_next * sig_half(s_next[i]) - r_bar[i] - w[i]) / ts;
+        }
     }
 }
 

@@ -8,6 +8,7 @@ use smc_core::{
 };
 
 use crate::error::{positive, ControlError};
+use crate::implicit::Discretisation;
 use crate::law::{LawContext, ReachingLaw};
 
 /// How the controller keeps the integral state σ (or `v`) from winding up under saturation
@@ -82,6 +83,11 @@ pub struct ControllerOptions {
     /// blow up, is caught only by this floor: `σ_min < min_singular_value` is a
     /// [`ControllerFault::IllConditioned`]. Not used for a constant `B*`.
     pub min_singular_value: f64,
+    /// How the reaching law is discretised in the sampled-data mode (default
+    /// [`Discretisation::Explicit`], the continuous law advanced by explicit Euler). With
+    /// [`Discretisation::Implicit`] every [`Controller::compute`] is one backward-Euler sample
+    /// of the given period (sampled-data mode only; see [`SlidingModeController`]).
+    pub discretisation: Discretisation,
 }
 
 impl Default for ControllerOptions {
@@ -91,8 +97,29 @@ impl Default for ControllerOptions {
             regular_form_tol: 1e-9,
             saturation: None,
             min_singular_value: 0.0,
+            discretisation: Discretisation::Explicit,
         }
     }
+}
+
+/// State of the implicit discretisation ([`Discretisation::Implicit`]).
+struct Implicit<T: Real, M: Dim>
+where
+    DefaultAllocator: Allocator<M>,
+{
+    /// The sample period.
+    ts: T,
+    /// The law has an integral state: the perturbation over the last sample is reconstructed
+    /// from the memory slot `q` (`m` entries after the law's memory).
+    reconstruct: bool,
+    /// Length of the law's own memory.
+    law_dim: usize,
+    /// `ρ̂`, the reconstructed perturbation (zero without reconstruction).
+    rho: OVector<T, M>,
+    /// `r̄`, the realised reaching term under saturation.
+    rbar: OVector<T, M>,
+    /// `s̄⁺`, the end-of-sample prediction under the realised input.
+    snext: OVector<T, M>,
 }
 
 /// The equivalent-control sliding-mode controller of eq. (26), for any surface, nominal model
@@ -145,6 +172,8 @@ where
     varying: Option<VaryingGain<T, N, M>>,
     /// The fault of the latest evaluation (state-dependent `B*` only).
     fault: Option<ControllerFault>,
+    /// The implicit discretisation; `None` for the explicit (default) one.
+    implicit: Option<Implicit<T, M>>,
     a: OVector<T, N>,
     sdot: OVector<T, M>,
     r: OVector<T, M>,
@@ -260,6 +289,23 @@ where
         };
         // never for a state-dependent B*: the u = −(ṡ_drift + r) shortcut reads no inverse
         let qb_inv_identity = varying.is_none() && is_identity(&qb_inv);
+        let implicit = match options.discretisation {
+            Discretisation::Explicit => None,
+            Discretisation::Implicit { sample_period } => {
+                let ts = positive("sample_period", sample_period)?;
+                if !law.supports_implicit() {
+                    return Err(ControlError::implicit_unsupported(law.name()));
+                }
+                Some(Implicit {
+                    ts: crate::error::to_real("sample_period", ts)?,
+                    reconstruct: law.integral_offset().is_some(),
+                    law_dim: law.memory_dim(),
+                    rho: OVector::<T, M>::zeros_generic(md, U1),
+                    rbar: OVector::<T, M>::zeros_generic(md, U1),
+                    snext: OVector::<T, M>::zeros_generic(md, U1),
+                })
+            }
+        };
         Ok(Self {
             surface,
             model,
@@ -272,6 +318,7 @@ where
             saturation,
             varying,
             fault: None,
+            implicit,
             a: OVector::<T, N>::zeros_generic(nd, U1),
             sdot: OVector::<T, M>::zeros_generic(md, U1),
             r: OVector::<T, M>::zeros_generic(md, U1),
@@ -606,6 +653,10 @@ where
     pub fn input_gain_is_constant(&self) -> bool {
         self.varying.is_none()
     }
+    /// The sample period of the implicit discretisation, `None` for the explicit one.
+    pub fn implicit_sample_period(&self) -> Option<T> {
+        self.implicit.as_ref().map(|i| i.ts)
+    }
     /// The surface.
     pub fn surface(&self) -> &S {
         &self.surface
@@ -640,12 +691,27 @@ where
         self.r.len()
     }
     fn memory_dim(&self) -> usize {
-        self.law.memory_dim()
+        match &self.implicit {
+            Some(imp) if imp.reconstruct => imp.law_dim + self.r.len(),
+            _ => self.law.memory_dim(),
+        }
     }
-    fn init_memory(&self, _t0: T, _z0: &[T], w0: &mut [T]) {
-        self.law.init(w0);
+    fn init_memory(&self, _t0: T, z0: &[T], w0: &mut [T]) {
+        match &self.implicit {
+            Some(imp) if imp.reconstruct => {
+                let (wl, q) = w0.split_at_mut(imp.law_dim);
+                self.law.init(wl);
+                // q = s(z0): no perturbation is reconstructed at the first sample
+                self.surface.value(z0, q);
+            }
+            _ => self.law.init(w0),
+        }
     }
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
+        if self.implicit.is_some() {
+            self.compute_implicit(t, z, w, out.u, out.s, out.dw);
+            return;
+        }
         // decided at construction: a constant B* never enters the per-evaluation update
         if self.varying.is_some() {
             self.compute_varying(t, z, w, out.u, out.s, out.dw);
@@ -657,10 +723,19 @@ where
         self.fault
     }
     fn project(&self, w: &mut [T]) {
-        self.law.project(w);
+        match &self.implicit {
+            Some(imp) => self.law.project(&mut w[..imp.law_dim]),
+            None => self.law.project(w),
+        }
     }
     fn memory_label(&self, i: usize) -> StateLabel {
-        self.law.memory_label(i)
+        match &self.implicit {
+            Some(imp) if i >= imp.law_dim => StateLabel {
+                name: "s_nom",
+                index: Some(i - imp.law_dim + 1),
+            },
+            _ => self.law.memory_label(i),
+        }
     }
 }
 
@@ -689,6 +764,113 @@ where
                 self.surface.value(z, s);
                 u.fill(T::lit(f64::NAN));
                 dw.fill(T::zero());
+            }
+        }
+    }
+
+    /// [`Controller::compute`] under [`Discretisation::Implicit`]: one backward-Euler sample.
+    ///
+    /// 1. `s`, `ṡ_drift` as in the explicit law (with the per-evaluation `QB*(t, z)` update
+    ///    for a state-dependent `B*`);
+    /// 2. `ρ̂ = (s − q)/Ts`, where `q = s_{k−1} − Ts r̄_{k−1}` is the memory slot holding the
+    ///    nominal prediction made at the previous sample (laws with an integral state only;
+    ///    `ρ̂ = 0` otherwise): under the nominal one-step model this is exactly what the
+    ///    perturbation `QB* d` (and the model's one-step error) did over the last sample;
+    /// 3. the law's implicit step ([`ReachingLaw::implicit_step`]) gives `r` and `ẇ`;
+    ///    `u = −(QB*)⁻¹(ṡ_drift + r)`;
+    /// 4. saturation: `u` is clipped; when any input saturates the realised
+    ///    `r̄ = −(QB* u + ṡ_drift)` replaces `r`, and (unless [`AntiWindup::None`]) the law's
+    ///    memory is *conditioned* on it ([`ReachingLaw::implicit_condition`], adaptation frozen
+    ///    when [`Saturation::freeze_adaptation`]);
+    /// 5. `ẇ` of `q` makes `q⁺ = s − Ts r̄`.
+    #[inline(never)]
+    fn compute_implicit(&mut self, t: T, z: &[T], w: &[T], u: &mut [T], s: &mut [T], dw: &mut [T]) {
+        if self.varying.is_some() {
+            match self.update_input_gain(t, z) {
+                Ok(()) => self.fault = None,
+                Err(f) => {
+                    self.fault = Some(f);
+                    self.surface.value(z, s);
+                    u.fill(T::lit(f64::NAN));
+                    dw.fill(T::zero());
+                    return;
+                }
+            }
+        }
+        let Some(imp) = self.implicit.as_mut() else {
+            return;
+        };
+        let m = self.r.len();
+        let (ts, ld) = (imp.ts, imp.law_dim);
+        self.model.drift(t, z, self.a.as_mut_slice());
+        let sdot = self.sdot.as_mut_slice();
+        self.surface.value_and_rate(z, self.a.as_slice(), s, sdot);
+        let rho = imp.rho.as_mut_slice();
+        for i in 0..m {
+            rho[i] = if imp.reconstruct {
+                (s[i] - w[ld + i]) / ts
+            } else {
+                T::zero()
+            };
+        }
+        let r = self.r.as_mut_slice();
+        self.law
+            .implicit_step(&self.ctx, ts, s, rho, &w[..ld], r, &mut dw[..ld]);
+        for i in 0..m {
+            let mut acc = T::zero();
+            for j in 0..m {
+                acc += self.qb_inv[(i, j)] * (sdot[j] + r[j]);
+            }
+            u[i] = -acc;
+        }
+        let rbar = imp.rbar.as_mut_slice();
+        rbar.copy_from_slice(r);
+        if let Some((u_max, sat)) = self.saturation {
+            let mut any = false;
+            for ui in u.iter_mut() {
+                if *ui > u_max {
+                    *ui = u_max;
+                    any = true;
+                } else if *ui < -u_max {
+                    *ui = -u_max;
+                    any = true;
+                }
+            }
+            if any {
+                // r̄ = −(QB* u + ṡ_drift), s̄⁺ = s − Ts r̄ + Ts ρ̂
+                let snext = imp.snext.as_mut_slice();
+                for i in 0..m {
+                    let mut acc = T::zero();
+                    for j in 0..m {
+                        acc += self.qb[(i, j)] * u[j];
+                    }
+                    rbar[i] = -(acc + sdot[i]);
+                    snext[i] = s[i] - ts * rbar[i] + ts * rho[i];
+                }
+                match sat.anti_windup {
+                    AntiWindup::None => {
+                        if sat.freeze_adaptation {
+                            for k in self.law.adaptation_range() {
+                                dw[k] = T::zero();
+                            }
+                        }
+                    }
+                    AntiWindup::ConditionalIntegration => self.law.implicit_condition(
+                        &self.ctx,
+                        ts,
+                        s,
+                        snext,
+                        rbar,
+                        !sat.freeze_adaptation,
+                        &w[..ld],
+                        &mut dw[..ld],
+                    ),
+                }
+            }
+        }
+        if imp.reconstruct {
+            for i in 0..m {
+                dw[ld + i] = (s[i] - ts * rbar[i] - w[ld + i]) / ts;
             }
         }
     }

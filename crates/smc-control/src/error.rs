@@ -56,6 +56,14 @@ pub enum ControlError {
         /// The largest absolute entry of `B*`.
         scale: f64,
     },
+    /// The reaching law does not offer a requested feature (e.g. the implicit discretisation).
+    #[error("reaching law `{law}` does not support {what}")]
+    Unsupported {
+        /// The law's [`crate::ReachingLaw::name`].
+        law: &'static str,
+        /// What was asked for.
+        what: &'static str,
+    },
     /// `Q B*` is singular or too ill-conditioned to be inverted in eq. (26).
     #[error(
         "Q B* is singular or ill-conditioned: 2-norm condition number {condition:e} (singular values \
@@ -74,6 +82,15 @@ pub enum ControlError {
 }
 
 impl ControlError {
+    /// The reaching law has no implicit discretisation
+    /// ([`crate::ReachingLaw::supports_implicit`]) but one was asked for.
+    pub fn implicit_unsupported(law: &'static str) -> Self {
+        ControlError::Unsupported {
+            law,
+            what: "discretisation = implicit",
+        }
+    }
+
     /// The name of the offending scalar parameter (the field name of the parameter struct, e.g.
     /// `"k1"`, `"kappa_hat0"`, `"phi"`, `"u_max"`), so a caller can map the error to its own input
     /// key; `None` for errors about dimensions or matrices.

@@ -47,6 +47,49 @@ pub trait ReachingLaw<T: Real> {
     fn adaptation_range(&self) -> Range<usize> {
         0..0
     }
+    /// Whether the law has an implicit (backward-Euler) discretisation,
+    /// [`ReachingLaw::implicit_step`] (default `false`).
+    fn supports_implicit(&self) -> bool {
+        false
+    }
+    /// One implicit sample of period `ts` (see [`crate::implicit`] and `docs/theory.md`): from
+    /// the measured `s = s_k`, the memory `w = w_k` and the reconstructed perturbation `ρ̂`
+    /// (zero for laws without an integral state), solves the generalised equation of the
+    /// set-valued sign for the predicted `ŝ⁺ = s − ts r + ts ρ̂` and writes the reaching term
+    /// `r` (for eq. 26's `u = −(QB*)⁻¹[ṡ_drift + r]`) and `ẇ` such that `w + ts ẇ` is the
+    /// backward-Euler memory `w_{k+1}`. Allocation-free; the default writes nothing and is
+    /// never called when [`ReachingLaw::supports_implicit`] is `false`.
+    #[allow(clippy::too_many_arguments)]
+    fn implicit_step(
+        &mut self,
+        _ctx: &LawContext<T>,
+        _ts: T,
+        _s: &[T],
+        _rho_hat: &[T],
+        _w: &[T],
+        _r: &mut [T],
+        _dw: &mut [T],
+    ) {
+    }
+    /// Conditioning of an implicit sample whose reaching term could not be applied (actuator
+    /// saturation): given the realised reaching term `r_bar` and the predicted end-of-sample
+    /// `s_next = s − ts r̄ + ts ρ̂` it produces, writes the `ẇ` of the memory that is
+    /// consistent with it — the integral state for which the law, evaluated at `s_next`, gives
+    /// exactly `r_bar` (Hanus-style conditioning), the adaptive gains advanced with `s_next`
+    /// when `adapt`, frozen otherwise. Default: nothing (memoryless laws).
+    #[allow(clippy::too_many_arguments)]
+    fn implicit_condition(
+        &mut self,
+        _ctx: &LawContext<T>,
+        _ts: T,
+        _s: &[T],
+        _s_next: &[T],
+        _r_bar: &[T],
+        _adapt: bool,
+        _w: &[T],
+        _dw: &mut [T],
+    ) {
+    }
 }
 
 /// Forwarding impl so that a scenario file can pick a law at run time (`Box<dyn ReachingLaw>`).
@@ -78,6 +121,34 @@ impl<T: Real, L: ReachingLaw<T> + ?Sized> ReachingLaw<T> for std::boxed::Box<L> 
     }
     fn adaptation_range(&self) -> Range<usize> {
         (**self).adaptation_range()
+    }
+    fn supports_implicit(&self) -> bool {
+        (**self).supports_implicit()
+    }
+    fn implicit_step(
+        &mut self,
+        ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        rho_hat: &[T],
+        w: &[T],
+        r: &mut [T],
+        dw: &mut [T],
+    ) {
+        (**self).implicit_step(ctx, ts, s, rho_hat, w, r, dw)
+    }
+    fn implicit_condition(
+        &mut self,
+        ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        s_next: &[T],
+        r_bar: &[T],
+        adapt: bool,
+        w: &[T],
+        dw: &mut [T],
+    ) {
+        (**self).implicit_condition(ctx, ts, s, s_next, r_bar, adapt, w, dw)
     }
 }
 

@@ -86,6 +86,7 @@
 pub mod classical;
 pub mod controller;
 pub mod error;
+pub mod implicit;
 pub mod law;
 pub mod lyapunov;
 pub mod paper;
@@ -97,6 +98,7 @@ pub use classical::{
 };
 pub use controller::{AntiWindup, ControllerOptions, Saturation, SlidingModeController};
 pub use error::ControlError;
+pub use implicit::Discretisation;
 pub use law::{LawContext, ReachingLaw};
 #[cfg(feature = "std")]
 pub use lyapunov::{estimate_kappa, sliding_rate, KappaEstimate, LoopRate, Sampling, StateBox};

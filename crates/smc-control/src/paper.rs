@@ -3,7 +3,9 @@
 
 use core::ops::Range;
 
-use smc_core::{Real, StateLabel};
+use smc_core::{norm, Real, StateLabel};
+
+use crate::implicit::sta_radius;
 
 use crate::error::{check_dim, non_negative, positive, to_real, ControlError};
 use crate::law::{indexed, scalar, LawContext, ReachingLaw};
@@ -281,6 +283,64 @@ impl<T: Real> PaperAsta<T> {
     pub fn safeguards(&self) -> &AdaptationSafeguards {
         &self.safeguards
     }
+
+    /// `κ̂⁺`, the backward-Euler update of eq. (28) over one sample `ts` with the safeguards,
+    /// given `x = ‖s⁺‖^(1/2)` at the end of the sample: `(κ̂ + ts ℓ κ̂_0 + on · ts ‖QB*‖ x/(2δ))
+    /// /(1 + ts ℓ)` clipped to `κ̂_max`, where `on` is `adapt` and not in the dead zone
+    /// (`x² < ε`).
+    fn kappa_next(&self, qb: T, ts: T, kappa: T, x: T, adapt: bool) -> T {
+        if !adapt {
+            return kappa;
+        }
+        let on = !(x * x < self.dead_zone);
+        let grow = if on {
+            ts * qb * x / self.two_delta
+        } else {
+            T::zero()
+        };
+        let k = if self.leakage > T::zero() {
+            (kappa + ts * self.leakage * self.leak_target + grow) / (T::one() + ts * self.leakage)
+        } else {
+            kappa + grow
+        };
+        if k > self.kappa_max {
+            self.kappa_max
+        } else {
+            k
+        }
+    }
+
+    /// `x = ‖ŝ⁺‖^(1/2)` and `κ̂⁺` of one implicit sample from `‖p‖` (see
+    /// [`crate::implicit`]): the gain `g⁺ = k1 + ‖QB*‖ κ̂⁺(x)` is affine in x on each branch of
+    /// the safeguards, so each branch is one [`crate::implicit::sta_radius`]; the branch
+    /// consistent with its own assumption is taken (dead zone: the non-adapting branch when
+    /// the adapting one ends inside `‖s⁺‖ < ε`; bound: the capped branch when the adapting one
+    /// ends above `κ̂_max`).
+    fn implicit_radius(&self, qb: T, ts: T, kappa: T, np: T) -> (T, T) {
+        let one = T::one();
+        let a = one + ts * self.k3;
+        let c = ts * ts * self.k2;
+        let leak = one + ts * self.leakage;
+        // κ̂⁺ = base + slope x on the adapting branch
+        let base = if self.leakage > T::zero() {
+            (kappa + ts * self.leakage * self.leak_target) / leak
+        } else {
+            kappa
+        };
+        let slope = ts * qb / (self.two_delta * leak);
+        let b0 = ts * (self.k1 + qb * base);
+        let x = sta_radius(np, a, b0, ts * qb * slope, c);
+        if self.dead_zone > T::zero() && x * x < self.dead_zone {
+            let x0 = sta_radius(np, a, b0, T::zero(), c);
+            return (x0, base.min(self.kappa_max));
+        }
+        let k = base + slope * x;
+        if k > self.kappa_max {
+            let b_cap = ts * (self.k1 + qb * self.kappa_max);
+            return (sta_radius(np, a, b_cap, T::zero(), c), self.kappa_max);
+        }
+        (x, k)
+    }
 }
 
 impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
@@ -343,6 +403,83 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
     }
     fn adaptation_range(&self) -> Range<usize> {
         self.m..self.m + 1
+    }
+    fn supports_implicit(&self) -> bool {
+        true
+    }
+    /// Backward Euler of eq. (26)–(28) over one sample: `p = s + ts(σ + ρ̂)`, `x` and `κ̂⁺` from
+    /// `‖p‖` ([`crate::implicit::unit_ball_sta`] with the implicit gain
+    /// `g⁺ = k1 + ‖QB*‖κ̂⁺`), `ζ = Proj_ball(p/(ts² k2))`, `σ⁺ = σ − ts k2 ζ`,
+    /// `r = g⁺‖ŝ⁺‖^(-1/2) ŝ⁺ + k3 ŝ⁺ − σ⁺ = (g⁺x + k3x² + ts k2) ζ − σ`.
+    fn implicit_step(
+        &mut self,
+        ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        rho_hat: &[T],
+        w: &[T],
+        r: &mut [T],
+        dw: &mut [T],
+    ) {
+        let m = s.len();
+        let (w, dw) = (&w[..m + 1], &mut dw[..m + 1]);
+        let kappa = w[m];
+        // p into r (scratch)
+        for i in 0..m {
+            r[i] = s[i] + ts * (w[i] + rho_hat[i]);
+        }
+        let np = norm(&r[..m]);
+        let (x, kappa_next) = self.implicit_radius(ctx.qb_norm, ts, kappa, np);
+        let c = ts * ts * self.k2;
+        let g = self.k1 + ctx.qb_norm * kappa_next;
+        let coef = g * x + self.k3 * x * x + ts * self.k2;
+        for i in 0..m {
+            let zeta = if np <= c {
+                if c > T::zero() {
+                    r[i] / c
+                } else {
+                    T::zero()
+                }
+            } else {
+                r[i] / np
+            };
+            dw[i] = -self.k2 * zeta;
+            r[i] = coef * zeta - w[i];
+        }
+        dw[m] = if self.plain && kappa_next < self.kappa_max {
+            ctx.qb_norm * x / self.two_delta
+        } else {
+            (kappa_next - kappa) / ts
+        };
+    }
+    /// Conditioning under saturation: `x̄ = ‖s̄⁺‖^(1/2)`, `κ̂⁺` from `x̄` (or frozen),
+    /// `σ⁺ = g⁺‖s̄⁺‖^(-1/2) s̄⁺ + k3 s̄⁺ − r̄`.
+    fn implicit_condition(
+        &mut self,
+        ctx: &LawContext<T>,
+        ts: T,
+        _s: &[T],
+        s_next: &[T],
+        r_bar: &[T],
+        adapt: bool,
+        w: &[T],
+        dw: &mut [T],
+    ) {
+        let m = s_next.len();
+        let kappa = w[m];
+        let x = norm(s_next).sqrt();
+        let kappa_next = self.kappa_next(ctx.qb_norm, ts, kappa, x, adapt);
+        let g = self.k1 + ctx.qb_norm * kappa_next;
+        for i in 0..m {
+            let phi = if x > T::zero() {
+                s_next[i] / x
+            } else {
+                T::zero()
+            };
+            let sigma_next = g * phi + self.k3 * s_next[i] - r_bar[i];
+            dw[i] = (sigma_next - w[i]) / ts;
+        }
+        dw[m] = (kappa_next - kappa) / ts;
     }
 }
 
@@ -414,5 +551,62 @@ impl<T: Real> ReachingLaw<T> for UnitVectorSta<T> {
     }
     fn integral_offset(&self) -> Option<usize> {
         Some(0)
+    }
+    fn supports_implicit(&self) -> bool {
+        true
+    }
+    /// As [`PaperAsta`]'s implicit step with the constant gain `k1`.
+    fn implicit_step(
+        &mut self,
+        _ctx: &LawContext<T>,
+        ts: T,
+        s: &[T],
+        rho_hat: &[T],
+        w: &[T],
+        r: &mut [T],
+        dw: &mut [T],
+    ) {
+        let m = s.len();
+        for i in 0..m {
+            r[i] = s[i] + ts * (w[i] + rho_hat[i]);
+        }
+        let np = norm(&r[..m]);
+        let c = ts * ts * self.k2;
+        let x = sta_radius(np, T::one() + ts * self.k3, ts * self.k1, T::zero(), c);
+        let coef = self.k1 * x + self.k3 * x * x + ts * self.k2;
+        for i in 0..m {
+            let zeta = if np <= c {
+                if c > T::zero() {
+                    r[i] / c
+                } else {
+                    T::zero()
+                }
+            } else {
+                r[i] / np
+            };
+            dw[i] = -self.k2 * zeta;
+            r[i] = coef * zeta - w[i];
+        }
+    }
+    fn implicit_condition(
+        &mut self,
+        _ctx: &LawContext<T>,
+        ts: T,
+        _s: &[T],
+        s_next: &[T],
+        r_bar: &[T],
+        _adapt: bool,
+        w: &[T],
+        dw: &mut [T],
+    ) {
+        let x = norm(s_next).sqrt();
+        for i in 0..s_next.len() {
+            let phi = if x > T::zero() {
+                s_next[i] / x
+            } else {
+                T::zero()
+            };
+            dw[i] = (self.k1 * phi + self.k3 * s_next[i] - r_bar[i] - w[i]) / ts;
+        }
     }
 }

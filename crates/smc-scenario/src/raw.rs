@@ -332,6 +332,8 @@ pub struct RawSimulation {
     pub initial_state: Vec<f64>,
     /// Stop when ‖z‖ exceeds this (default 1e6).
     pub divergence_bound: Option<f64>,
+    /// "explicit" (default) or "implicit" (backward-Euler reaching law; sampled mode only).
+    pub discretisation: Option<String>,
 }
 
 /// `[sweep]`: the parts of the scenario that `smc sweep` draws at random per run

@@ -486,6 +486,19 @@ pub struct SimulationSpec {
     pub initial_state: Vec<f64>,
     /// Divergence bound on ‖z‖.
     pub divergence_bound: f64,
+    /// How the reaching law is discretised in sampled mode (`simulation.discretisation`).
+    pub discretisation: Discretisation,
+}
+
+/// `simulation.discretisation`: the reaching law's discretisation in sampled mode
+/// (`smc_control::Discretisation`, whose sample period is the scenario's `simulation.ts`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Discretisation {
+    /// The continuous law advanced by explicit Euler once per sample (default).
+    #[default]
+    Explicit,
+    /// Backward Euler over each sample (`smc_control::implicit`); sampled mode only.
+    Implicit,
 }
 
 /// A checked scenario.

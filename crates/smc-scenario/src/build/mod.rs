@@ -391,6 +391,11 @@ pub fn build_smc_on(
     let surface = build_surface(sc)?;
     let law = build_law(sc)?;
     let mut options = ControllerOptions::default();
+    if let (crate::spec::Discretisation::Implicit, Mode::Sampled { ts }) =
+        (sc.simulation.discretisation, sc.simulation.mode)
+    {
+        options.discretisation = smc_control::Discretisation::Implicit { sample_period: ts };
+    }
     if let Some(a) = &sc.actuator {
         options.saturation = Some(Saturation {
             u_max: a.u_max,

@@ -151,6 +151,21 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
     // [simulation] before the integrator: h_max defaults to dt_out.
     let simulation = simulation::simulation(&v, raw.simulation, n)?;
     let integrator = simulation::integrator(&v, raw.integrator, &simulation)?;
+    if simulation.discretisation == crate::spec::Discretisation::Implicit
+        && matches!(
+            controller,
+            crate::spec::ControllerSpec::TsmcLmi { .. } | crate::spec::ControllerSpec::SmcNdo { .. }
+        )
+    {
+        return Err(source.invalid(
+            "simulation.discretisation",
+            format!(
+                "\"implicit\" is available for the reaching laws of eq. (26) (paper-asta, msta, sta, \
+                 shtessel-asta, smc-sign, smc-sat, smc-tanh), not for law = \"{}\"",
+                controller.law()
+            ),
+        ));
+    }
     let sweep = validate_spec(raw.sweep, &source, &plant, &uncertainty, &simulation)?;
     let name = match raw.name {
         Some(n) if n.chars().count() > MAX_NAME_CHARS => {

@@ -5,7 +5,7 @@ use smc_integrate::DpOptions;
 
 use crate::raw::{RawActuator, RawIntegrator, RawSimulation};
 use crate::spec::{
-    num, ActuatorSpec, IntegratorSpec, Mode, Scenario, ScenarioError, SimulationSpec,
+    num, ActuatorSpec, Discretisation, IntegratorSpec, Mode, Scenario, ScenarioError, SimulationSpec,
     DEFAULT_DIVERGENCE_BOUND, DEFAULT_H, DEFAULT_OUTPUT_POINTS, MAX_FIXED_STEPS, MAX_RECORD_BYTES,
 };
 
@@ -93,12 +93,30 @@ pub(super) fn simulation(
         sim.divergence_bound,
         DEFAULT_DIVERGENCE_BOUND,
     )?;
+    let discretisation = match v.choice(
+        "simulation.discretisation",
+        sim.discretisation.as_deref().unwrap_or("explicit"),
+        &["explicit", "implicit"],
+    )? {
+        "implicit" => {
+            if mode == Mode::Continuous {
+                return Err(v.src.invalid(
+                    "simulation.discretisation",
+                    "\"implicit\" needs mode = \"sampled\" (it discretises the law over the \
+                     sample period ts)",
+                ));
+            }
+            Discretisation::Implicit
+        }
+        _ => Discretisation::Explicit,
+    };
     let simulation = SimulationSpec {
         mode,
         t_final,
         dt_out,
         initial_state: sim.initial_state,
         divergence_bound,
+        discretisation,
     };
     Ok(simulation)
 }
