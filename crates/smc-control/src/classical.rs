@@ -97,13 +97,12 @@ impl<T: Real> ReachingLaw<T> for FirstOrderSmc<T> {
     /// set-valued sign ([`crate::implicit::scalar_sign`], soft thresholding), the boundary
     /// layer ([`crate::implicit::scalar_sat`], closed form) or tanh
     /// ([`crate::implicit::scalar_tanh`], bounded Newton); `r = (s − ŝ⁺)/ts` written as
-    /// `K ψ(ŝ⁺) + q ŝ⁺`. No memory, no reconstruction (`ρ̂` is ignored).
+    /// `K ψ(ŝ⁺) + q ŝ⁺`. No memory.
     fn implicit_step(
         &mut self,
         _ctx: &LawContext<T>,
         ts: T,
         s: &[T],
-        _rho_hat: &[T],
         _w: &[T],
         r: &mut [T],
         _dw: &mut [T],
@@ -332,7 +331,7 @@ impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
     fn supports_implicit(&self) -> bool {
         true
     }
-    /// Backward Euler per component: `p = s + ts(v + ρ̂)`, `(ŝ⁺, ζ)` from
+    /// Backward Euler per component: `p = s + ts v`, `(ŝ⁺, ζ)` from
     /// [`crate::implicit::scalar_sta`]`(p, 1, ts k1, ts² k2)`, `v⁺ = v − ts k2 ζ`,
     /// `r = k1 sig^(1/2)(ŝ⁺) − v⁺`.
     fn implicit_step(
@@ -340,14 +339,13 @@ impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
         _ctx: &LawContext<T>,
         ts: T,
         s: &[T],
-        rho_hat: &[T],
         w: &[T],
         r: &mut [T],
         dw: &mut [T],
     ) {
         let c = ts * ts * self.k2;
         for i in 0..self.m {
-            let p = s[i] + ts * (w[i] + rho_hat[i]);
+            let p = s[i] + ts * w[i];
             let (y, zeta) = scalar_sta(p, T::one(), ts * self.k1, c);
             dw[i] = -self.k2 * zeta;
             r[i] = self.k1 * sig_half(y) - (w[i] + ts * dw[i]);
@@ -516,7 +514,6 @@ impl<T: Real> ReachingLaw<T> for AdaptiveSuperTwisting<T> {
         ctx: &LawContext<T>,
         ts: T,
         s: &[T],
-        rho_hat: &[T],
         w: &[T],
         r: &mut [T],
         dw: &mut [T],
@@ -528,7 +525,7 @@ impl<T: Real> ReachingLaw<T> for AdaptiveSuperTwisting<T> {
         for i in 0..m {
             let alpha = w[m + i] + ts * dw[m + i];
             let k2 = half * self.beta(alpha);
-            let p = s[i] + ts * (w[i] + rho_hat[i]);
+            let p = s[i] + ts * w[i];
             let (y, zeta) = scalar_sta(p, T::one(), ts * alpha, ts * ts * k2);
             dw[i] = -k2 * zeta;
             r[i] = alpha * sig_half(y) - (w[i] + ts * dw[i]);
@@ -537,7 +534,7 @@ impl<T: Real> ReachingLaw<T> for AdaptiveSuperTwisting<T> {
     /// Conditioning: `α⁺` as in the implicit step (or frozen), `v⁺ = α⁺ sig^(1/2)(s̄⁺) − r̄`.
     fn implicit_condition(
         &mut self,
-        ctx: &LawContext<T>,
+        _ctx: &LawContext<T>,
         ts: T,
         s: &[T],
         s_next: &[T],
@@ -556,7 +553,6 @@ impl<T: Real> ReachingLaw<T> for AdaptiveSuperTwisting<T> {
             } else {
                 self.eta
             };
-            let _ = ctx;
             dw[m + i] = rate;
             let alpha_next = alpha + ts * rate;
             dw[i] = (alpha_next * sig_half(s_next[i]) - r_bar[i] - w[i]) / ts;

@@ -109,13 +109,6 @@ where
 {
     /// The sample period.
     ts: T,
-    /// The law has an integral state: the perturbation over the last sample is reconstructed
-    /// from the memory slot `q` (`m` entries after the law's memory).
-    reconstruct: bool,
-    /// Length of the law's own memory.
-    law_dim: usize,
-    /// `ρ̂`, the reconstructed perturbation (zero without reconstruction).
-    rho: OVector<T, M>,
     /// `r̄`, the realised reaching term under saturation.
     rbar: OVector<T, M>,
     /// `s̄⁺`, the end-of-sample prediction under the realised input.
@@ -298,9 +291,6 @@ where
                 }
                 Some(Implicit {
                     ts: crate::error::to_real("sample_period", ts)?,
-                    reconstruct: law.integral_offset().is_some(),
-                    law_dim: law.memory_dim(),
-                    rho: OVector::<T, M>::zeros_generic(md, U1),
                     rbar: OVector::<T, M>::zeros_generic(md, U1),
                     snext: OVector::<T, M>::zeros_generic(md, U1),
                 })
@@ -691,21 +681,10 @@ where
         self.r.len()
     }
     fn memory_dim(&self) -> usize {
-        match &self.implicit {
-            Some(imp) if imp.reconstruct => imp.law_dim + self.r.len(),
-            _ => self.law.memory_dim(),
-        }
+        self.law.memory_dim()
     }
-    fn init_memory(&self, _t0: T, z0: &[T], w0: &mut [T]) {
-        match &self.implicit {
-            Some(imp) if imp.reconstruct => {
-                let (wl, q) = w0.split_at_mut(imp.law_dim);
-                self.law.init(wl);
-                // q = s(z0): no perturbation is reconstructed at the first sample
-                self.surface.value(z0, q);
-            }
-            _ => self.law.init(w0),
-        }
+    fn init_memory(&self, _t0: T, _z0: &[T], w0: &mut [T]) {
+        self.law.init(w0);
     }
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
         if self.implicit.is_some() {
@@ -723,19 +702,10 @@ where
         self.fault
     }
     fn project(&self, w: &mut [T]) {
-        match &self.implicit {
-            Some(imp) => self.law.project(&mut w[..imp.law_dim]),
-            None => self.law.project(w),
-        }
+        self.law.project(w);
     }
     fn memory_label(&self, i: usize) -> StateLabel {
-        match &self.implicit {
-            Some(imp) if i >= imp.law_dim => StateLabel {
-                name: "s_nom",
-                index: Some(i - imp.law_dim + 1),
-            },
-            _ => self.law.memory_label(i),
-        }
+        self.law.memory_label(i)
     }
 }
 
@@ -772,17 +742,17 @@ where
     ///
     /// 1. `s`, `ṡ_drift` as in the explicit law (with the per-evaluation `QB*(t, z)` update
     ///    for a state-dependent `B*`);
-    /// 2. `ρ̂ = (s − q)/Ts`, where `q = s_{k−1} − Ts r̄_{k−1}` is the memory slot holding the
-    ///    nominal prediction made at the previous sample (laws with an integral state only;
-    ///    `ρ̂ = 0` otherwise): under the nominal one-step model this is exactly what the
-    ///    perturbation `QB* d` (and the model's one-step error) did over the last sample;
-    /// 3. the law's implicit step ([`ReachingLaw::implicit_step`]) gives `r` and `ẇ`;
+    /// 2. the law's implicit step ([`ReachingLaw::implicit_step`]) gives `r` and `ẇ`;
     ///    `u = −(QB*)⁻¹(ṡ_drift + r)`;
-    /// 4. saturation: `u` is clipped; when any input saturates the realised
+    /// 3. saturation: `u` is clipped; when any input saturates the realised
     ///    `r̄ = −(QB* u + ṡ_drift)` replaces `r`, and (unless [`AntiWindup::None`]) the law's
     ///    memory is *conditioned* on it ([`ReachingLaw::implicit_condition`], adaptation frozen
-    ///    when [`Saturation::freeze_adaptation`]);
-    /// 5. `ẇ` of `q` makes `q⁺ = s − Ts r̄`.
+    ///    when [`Saturation::freeze_adaptation`]).
+    ///
+    /// The nominal prediction `ŝ⁺ = s − Ts r` ignores the perturbation: it is the integral
+    /// state's job (σ, `v`) to learn it, as in the continuous law. A one-sample-delayed
+    /// reconstruction of the perturbation would be unstable under the paper's input-gain
+    /// uncertainty (`docs/theory.md`, "Implicit discrete-time laws").
     #[inline(never)]
     fn compute_implicit(&mut self, t: T, z: &[T], w: &[T], u: &mut [T], s: &mut [T], dw: &mut [T]) {
         if self.varying.is_some() {
@@ -801,21 +771,13 @@ where
             return;
         };
         let m = self.r.len();
-        let (ts, ld) = (imp.ts, imp.law_dim);
+        let ts = imp.ts;
         self.model.drift(t, z, self.a.as_mut_slice());
         let sdot = self.sdot.as_mut_slice();
         self.surface.value_and_rate(z, self.a.as_slice(), s, sdot);
-        let rho = imp.rho.as_mut_slice();
-        for i in 0..m {
-            rho[i] = if imp.reconstruct {
-                (s[i] - w[ld + i]) / ts
-            } else {
-                T::zero()
-            };
-        }
         let r = self.r.as_mut_slice();
         self.law
-            .implicit_step(&self.ctx, ts, s, rho, &w[..ld], r, &mut dw[..ld]);
+            .implicit_step(&self.ctx, ts, s, w, r, dw);
         for i in 0..m {
             let mut acc = T::zero();
             for j in 0..m {
@@ -837,7 +799,7 @@ where
                 }
             }
             if any {
-                // r̄ = −(QB* u + ṡ_drift), s̄⁺ = s − Ts r̄ + Ts ρ̂
+                // r̄ = −(QB* u + ṡ_drift), s̄⁺ = s − Ts r̄
                 let snext = imp.snext.as_mut_slice();
                 for i in 0..m {
                     let mut acc = T::zero();
@@ -845,7 +807,7 @@ where
                         acc += self.qb[(i, j)] * u[j];
                     }
                     rbar[i] = -(acc + sdot[i]);
-                    snext[i] = s[i] - ts * rbar[i] + ts * rho[i];
+                    snext[i] = s[i] - ts * rbar[i];
                 }
                 match sat.anti_windup {
                     AntiWindup::None => {
@@ -862,15 +824,10 @@ where
                         snext,
                         rbar,
                         !sat.freeze_adaptation,
-                        &w[..ld],
-                        &mut dw[..ld],
+                        w,
+                        dw,
                     ),
                 }
-            }
-        }
-        if imp.reconstruct {
-            for i in 0..m {
-                dw[ld + i] = (s[i] - ts * rbar[i] - w[ld + i]) / ts;
             }
         }
     }

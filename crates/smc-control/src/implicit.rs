@@ -5,7 +5,7 @@
 //! the reaching term `r_k` such that the **predicted** sliding variable at `t_k + Ts`,
 //!
 //! ```text
-//! ŝ⁺ = s_k − Ts r_k + Ts ρ̂_k          (nominal model, one Euler step over the sample)
+//! ŝ⁺ = s_k − Ts r_k                   (nominal model, one Euler step over the sample)
 //! ```
 //!
 //! satisfies the law *at the end of the sample* (backward Euler): for the super-twisting family
@@ -14,12 +14,12 @@
 //!
 //! ```text
 //! a ŝ⁺ + b(x) ‖ŝ⁺‖^(-1/2) ŝ⁺ + c ζ ∋ p,    ζ ∈ Sgn(ŝ⁺),   x = ‖ŝ⁺‖^(1/2)
-//! a = 1 + Ts k3,   b(x) = Ts (g0 + g1 x),   c = Ts² k2,   p = s_k + Ts (σ_k + ρ̂_k)
+//! a = 1 + Ts k3,   b(x) = Ts (g0 + g1 x),   c = Ts² k2,   p = s_k + Ts σ_k
 //! ```
 //!
 //! whose unique solution is [`unit_ball_sta`]: `ζ = Proj_ball(p/c)`; `ŝ⁺ = 0` when `‖p‖ ≤ c`,
-//! else `ŝ⁺ = x² p/‖p‖` with `x` the positive root of a quadratic. The derivation, the choice
-//! of `ρ̂` and the Lyapunov argument are in `docs/theory.md` ("Implicit discrete-time laws").
+//! else `ŝ⁺ = x² p/‖p‖` with `x` the positive root of a quadratic. The derivation, why the
+//! prediction ignores the perturbation and the Lyapunov argument are in `docs/theory.md` ("Implicit discrete-time laws").
 //!
 //! Everything here is allocation-free and `no_std`, generic over [`Real`].
 

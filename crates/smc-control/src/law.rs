@@ -53,9 +53,8 @@ pub trait ReachingLaw<T: Real> {
         false
     }
     /// One implicit sample of period `ts` (see [`crate::implicit`] and `docs/theory.md`): from
-    /// the measured `s = s_k`, the memory `w = w_k` and the reconstructed perturbation `ρ̂`
-    /// (zero for laws without an integral state), solves the generalised equation of the
-    /// set-valued sign for the predicted `ŝ⁺ = s − ts r + ts ρ̂` and writes the reaching term
+    /// the measured `s = s_k` and the memory `w = w_k`, solves the generalised equation of the
+    /// set-valued sign for the nominal prediction `ŝ⁺ = s − ts r` and writes the reaching term
     /// `r` (for eq. 26's `u = −(QB*)⁻¹[ṡ_drift + r]`) and `ẇ` such that `w + ts ẇ` is the
     /// backward-Euler memory `w_{k+1}`. Allocation-free; the default writes nothing and is
     /// never called when [`ReachingLaw::supports_implicit`] is `false`.
@@ -65,7 +64,6 @@ pub trait ReachingLaw<T: Real> {
         _ctx: &LawContext<T>,
         _ts: T,
         _s: &[T],
-        _rho_hat: &[T],
         _w: &[T],
         _r: &mut [T],
         _dw: &mut [T],
@@ -73,7 +71,7 @@ pub trait ReachingLaw<T: Real> {
     }
     /// Conditioning of an implicit sample whose reaching term could not be applied (actuator
     /// saturation): given the realised reaching term `r_bar` and the predicted end-of-sample
-    /// `s_next = s − ts r̄ + ts ρ̂` it produces, writes the `ẇ` of the memory that is
+    /// `s_next = s − ts r̄` it produces, writes the `ẇ` of the memory that is
     /// consistent with it — the integral state for which the law, evaluated at `s_next`, gives
     /// exactly `r_bar` (Hanus-style conditioning), the adaptive gains advanced with `s_next`
     /// when `adapt`, frozen otherwise. Default: nothing (memoryless laws).
@@ -130,12 +128,11 @@ impl<T: Real, L: ReachingLaw<T> + ?Sized> ReachingLaw<T> for std::boxed::Box<L> 
         ctx: &LawContext<T>,
         ts: T,
         s: &[T],
-        rho_hat: &[T],
         w: &[T],
         r: &mut [T],
         dw: &mut [T],
     ) {
-        (**self).implicit_step(ctx, ts, s, rho_hat, w, r, dw)
+        (**self).implicit_step(ctx, ts, s, w, r, dw)
     }
     fn implicit_condition(
         &mut self,

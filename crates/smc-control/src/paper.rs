@@ -407,7 +407,7 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
     fn supports_implicit(&self) -> bool {
         true
     }
-    /// Backward Euler of eq. (26)–(28) over one sample: `p = s + ts(σ + ρ̂)`, `x` and `κ̂⁺` from
+    /// Backward Euler of eq. (26)–(28) over one sample: `p = s + ts σ`, `x` and `κ̂⁺` from
     /// `‖p‖` ([`crate::implicit::unit_ball_sta`] with the implicit gain
     /// `g⁺ = k1 + ‖QB*‖κ̂⁺`), `ζ = Proj_ball(p/(ts² k2))`, `σ⁺ = σ − ts k2 ζ`,
     /// `r = g⁺‖ŝ⁺‖^(-1/2) ŝ⁺ + k3 ŝ⁺ − σ⁺ = (g⁺x + k3x² + ts k2) ζ − σ`.
@@ -416,7 +416,6 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
         ctx: &LawContext<T>,
         ts: T,
         s: &[T],
-        rho_hat: &[T],
         w: &[T],
         r: &mut [T],
         dw: &mut [T],
@@ -426,7 +425,7 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
         let kappa = w[m];
         // p into r (scratch)
         for i in 0..m {
-            r[i] = s[i] + ts * (w[i] + rho_hat[i]);
+            r[i] = s[i] + ts * w[i];
         }
         let np = norm(&r[..m]);
         let (x, kappa_next) = self.implicit_radius(ctx.qb_norm, ts, kappa, np);
@@ -561,14 +560,13 @@ impl<T: Real> ReachingLaw<T> for UnitVectorSta<T> {
         _ctx: &LawContext<T>,
         ts: T,
         s: &[T],
-        rho_hat: &[T],
         w: &[T],
         r: &mut [T],
         dw: &mut [T],
     ) {
         let m = s.len();
         for i in 0..m {
-            r[i] = s[i] + ts * (w[i] + rho_hat[i]);
+            r[i] = s[i] + ts * w[i];
         }
         let np = norm(&r[..m]);
         let c = ts * ts * self.k2;
