@@ -207,3 +207,70 @@ fn record_bytes_are_bounded() {
     // The same plant on a coarse grid is accepted by the budget (and fails nowhere else).
     assert!(p(&text.replace("dt_out = 1e-4", "dt_out = 1.0")).is_ok());
 }
+
+#[test]
+fn discretisation_key() {
+    let sampled = "t_final = 7.0\nmode = \"sampled\"\nts = 1e-3";
+    // default explicit
+    let s = p(&DUFFING.replace("t_final = 7.0", sampled)).unwrap();
+    assert_eq!(s.simulation.discretisation, Discretisation::Explicit);
+    let s = p(&DUFFING.replace(
+        "t_final = 7.0",
+        &format!("{sampled}\ndiscretisation = \"implicit\""),
+    ))
+    .unwrap();
+    assert_eq!(s.simulation.discretisation, Discretisation::Implicit);
+    // continuous mode refuses it, at the key
+    let d = err(&DUFFING.replace(
+        "t_final = 7.0",
+        "t_final = 7.0\ndiscretisation = \"implicit\"",
+    ));
+    assert_eq!(d.key, "simulation.discretisation", "{d}");
+    assert!(d.message.contains("sampled"), "{d}");
+    // an unknown value
+    let d = err(&DUFFING.replace(
+        "t_final = 7.0",
+        &format!("{sampled}\ndiscretisation = \"trapezoidal\""),
+    ));
+    assert_eq!(d.key, "simulation.discretisation", "{d}");
+}
+
+/// Final κ̂ of the paper's Lorenz loop (eq. 26–28) in sampled mode, and its growth over
+/// [1 s, 3 s] (after sliding onset at ≈ 0.36 s).
+fn lorenz_kappa(ts: f64, implicit: bool) -> (f64, f64) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios/lorenz.toml");
+    let mut sc = crate::load(&root).unwrap();
+    sc.simulation.mode = Mode::Sampled { ts };
+    sc.simulation.dt_out = ts;
+    sc.integrator = IntegratorSpec::Rk4 { h: ts / 10.0 };
+    if implicit {
+        sc.simulation.discretisation = Discretisation::Implicit;
+    }
+    let built = crate::build::build(&sc).unwrap();
+    let opts = crate::run::sim_options(&sc);
+    let out = crate::run::simulate(&sc, built.plant, built.controller, &opts, &mut |_| {}).unwrap();
+    assert!(out.stop.is_completed());
+    let rec = &out.record;
+    let k1 = (0..rec.len()).position(|k| rec.t(k) >= 1.0).unwrap();
+    let kap = |k: usize| rec.w(k)[2];
+    (kap(rec.len() - 1), kap(rec.len() - 1) - kap(k1))
+}
+
+/// κ̂ after sliding onset: the explicit law's keeps growing, the more the larger Ts; the
+/// implicit law's moves only while a sample ends off the surface. Measured (docs/theory.md
+/// table): growth over [1, 3] s explicit 0.026 (Ts = 1e-3) and 0.435 (1e-2); implicit exactly
+/// 0 and 0.057; final κ̂ explicit 2.062 / 2.506, implicit 2.036 / 2.038.
+#[test]
+fn kappa_does_not_drift_with_ts_implicit() {
+    let (ke3, ge3) = lorenz_kappa(1e-3, false);
+    let (ke2, ge2) = lorenz_kappa(1e-2, false);
+    let (ki3, gi3) = lorenz_kappa(1e-3, true);
+    let (ki2, gi2) = lorenz_kappa(1e-2, true);
+    println!("κ̂ growth over [1, 3] s: explicit {ge3:e} / {ge2:e}, implicit {gi3:e} / {gi2:e}");
+    // explicit: grows, and more at the larger Ts
+    assert!(ge2 > 5.0 * ge3 && ge3 > 0.0, "explicit {ge3} {ge2}");
+    // implicit: none at Ts = 1e-3, a fifth of the explicit growth at 1e-2
+    assert!(gi3.abs() < 0.1 * ge3 && gi2.abs() < 0.2 * ge2, "implicit {gi3} {gi2}");
+    // the final κ̂ hardly depends on Ts
+    assert!((ki2 - ki3).abs() < 0.1 * (ke2 - ke3), "implicit {ki3} {ki2}, explicit {ke3} {ke2}");
+}
