@@ -474,7 +474,11 @@ pub enum Mode {
 }
 
 /// Horizon, output grid and initial condition.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// `Debug` is written out so that the default `discretisation` (explicit) is not rendered: the
+/// sweep identity ([`crate::sweep::identity`]) of every scenario that does not set it stays
+/// what it was before the key existed (old shards still merge).
+#[derive(Clone, PartialEq)]
 pub struct SimulationSpec {
     /// Mode.
     pub mode: Mode,
@@ -488,6 +492,21 @@ pub struct SimulationSpec {
     pub divergence_bound: f64,
     /// How the reaching law is discretised in sampled mode (`simulation.discretisation`).
     pub discretisation: Discretisation,
+}
+
+impl core::fmt::Debug for SimulationSpec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let mut d = f.debug_struct("SimulationSpec");
+        d.field("mode", &self.mode)
+            .field("t_final", &self.t_final)
+            .field("dt_out", &self.dt_out)
+            .field("initial_state", &self.initial_state)
+            .field("divergence_bound", &self.divergence_bound);
+        if self.discretisation != Discretisation::Explicit {
+            d.field("discretisation", &self.discretisation);
+        }
+        d.finish()
+    }
 }
 
 /// `simulation.discretisation`: the reaching law's discretisation in sampled mode
