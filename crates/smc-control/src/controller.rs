@@ -776,8 +776,7 @@ where
         let sdot = self.sdot.as_mut_slice();
         self.surface.value_and_rate(z, self.a.as_slice(), s, sdot);
         let r = self.r.as_mut_slice();
-        self.law
-            .implicit_step(&self.ctx, ts, s, w, r, dw);
+        self.law.implicit_step(&self.ctx, ts, s, w, r, dw);
         for i in 0..m {
             let mut acc = T::zero();
             for j in 0..m {

@@ -180,11 +180,28 @@ fn unperturbed_laws_reach_zero_exactly() {
         let k = exact_reaching(lorenz, &[0.8, -0.6], ts, n);
         assert!(k.is_some(), "paper-asta (Lorenz gains), Ts = {ts}");
         let duffing = PaperAsta::new(1, PaperAstaGains::DUFFING).unwrap();
-        assert!(exact_reaching(duffing, &[2.0], ts, n).is_some(), "paper-asta (Duffing), Ts = {ts}");
-        let msta = UnitVectorSta::new(2, UnitVectorStaGains { k1: 2.0, k2: 1.0, k3: 1.0 }).unwrap();
-        assert!(exact_reaching(msta, &[0.5, 0.5], ts, n).is_some(), "msta, Ts = {ts}");
+        assert!(
+            exact_reaching(duffing, &[2.0], ts, n).is_some(),
+            "paper-asta (Duffing), Ts = {ts}"
+        );
+        let msta = UnitVectorSta::new(
+            2,
+            UnitVectorStaGains {
+                k1: 2.0,
+                k2: 1.0,
+                k3: 1.0,
+            },
+        )
+        .unwrap();
+        assert!(
+            exact_reaching(msta, &[0.5, 0.5], ts, n).is_some(),
+            "msta, Ts = {ts}"
+        );
         let sta = SuperTwisting::new(2, SuperTwistingGains { k1: 3.0, k2: 2.0 }).unwrap();
-        assert!(exact_reaching(sta, &[1.0, -0.3], ts, n).is_some(), "sta, Ts = {ts}");
+        assert!(
+            exact_reaching(sta, &[1.0, -0.3], ts, n).is_some(),
+            "sta, Ts = {ts}"
+        );
         let stp = AdaptiveSuperTwisting::new(
             1,
             AdaptiveStaParams {
@@ -199,15 +216,25 @@ fn unperturbed_laws_reach_zero_exactly() {
             },
         )
         .unwrap();
-        assert!(exact_reaching(stp, &[1.0], ts, n).is_some(), "shtessel-asta, Ts = {ts}");
+        assert!(
+            exact_reaching(stp, &[1.0], ts, n).is_some(),
+            "shtessel-asta, Ts = {ts}"
+        );
         let sign = FirstOrderSmc::new(
             2,
-            FirstOrderSmcParams { k: 2.0, proportional: 1.0, switching: Switching::Sign },
+            FirstOrderSmcParams {
+                k: 2.0,
+                proportional: 1.0,
+                switching: Switching::Sign,
+            },
         )
         .unwrap();
         // the soft threshold removes Ts K per sample: exactly ⌈|s0|/(Ts K)⌉-ish samples
         let k = exact_reaching(sign, &[1.0, -0.5], ts, n).expect("smc-sign");
-        assert!((k as f64) <= 1.0 / (ts * 2.0) + 1.0, "smc-sign took {k} samples");
+        assert!(
+            (k as f64) <= 1.0 / (ts * 2.0) + 1.0,
+            "smc-sign took {k} samples"
+        );
     }
 }
 
@@ -225,10 +252,16 @@ fn implicit_kappa_stops_after_reaching() {
             law_sample(&mut law, 1.0, ts, &mut s, &mut w, &zero);
             hist.push((s[0] != 0.0 || s[1] != 0.0, w[2]));
         }
-        let last_off = hist.iter().rposition(|h| h.0).expect("starts off the surface");
+        let last_off = hist
+            .iter()
+            .rposition(|h| h.0)
+            .expect("starts off the surface");
         assert!(last_off < n / 2, "s ≠ 0 until sample {last_off} of {n}");
         let k0 = hist[last_off + 1].1;
-        assert!(hist[last_off + 1..].iter().all(|h| h.1 == k0), "κ̂ moved on s = 0 (Ts = {ts})");
+        assert!(
+            hist[last_off + 1..].iter().all(|h| h.1 == k0),
+            "κ̂ moved on s = 0 (Ts = {ts})"
+        );
     }
 }
 
@@ -350,8 +383,14 @@ impl<T: Real> smc_core::NominalModel<T> for Integrator {
     }
 }
 
-type IntCtl<T> =
-    SlidingModeController<T, LinearSurface<T, Const<2>, Const<1>>, Integrator, PaperAsta<T>, Const<2>, Const<1>>;
+type IntCtl<T> = SlidingModeController<
+    T,
+    LinearSurface<T, Const<2>, Const<1>>,
+    Integrator,
+    PaperAsta<T>,
+    Const<2>,
+    Const<1>,
+>;
 
 fn integrator_controller<T: Real>(
     ts: f64,
@@ -388,7 +427,11 @@ fn run_integrator<T: Real>(
             T::lit(k as f64 * ts),
             &z,
             &w,
-            ControlOutput { u: &mut u, s: &mut s, dw: &mut dw },
+            ControlOutput {
+                u: &mut u,
+                s: &mut s,
+                dw: &mut dw,
+            },
         );
         z[1] += ts_t * (u[0] + T::lit(d));
         c.advance_sampled(ts_t, &mut w, &dw);
@@ -439,10 +482,21 @@ fn saturated_implicit_law_does_not_wind_up() {
     let ts = 1e-3;
     let u_max = 2.0;
     let d = 0.7;
-    let sat = |aw| Saturation { u_max, anti_windup: aw, freeze_adaptation: true };
+    let sat = |aw| Saturation {
+        u_max,
+        anti_windup: aw,
+        freeze_adaptation: true,
+    };
     // a fast integral (k2 = 5) so that an unconditioned σ winds up visibly
-    let g = PaperAstaGains { k1: 3.0, k2: 5.0, k3: 0.1, delta: 0.85, kappa_hat0: 1.0 };
-    let mut cond = integrator_controller::<f64>(ts, g, Some(sat(AntiWindup::ConditionalIntegration)));
+    let g = PaperAstaGains {
+        k1: 3.0,
+        k2: 5.0,
+        k3: 0.1,
+        delta: 0.85,
+        kappa_hat0: 1.0,
+    };
+    let mut cond =
+        integrator_controller::<f64>(ts, g, Some(sat(AntiWindup::ConditionalIntegration)));
     let mut none = integrator_controller::<f64>(ts, g, Some(sat(AntiWindup::None)));
     let n = 20_000;
     let tc = run_integrator(&mut cond, ts, [0.0, 5.0], d, n);
@@ -457,7 +511,10 @@ fn saturated_implicit_law_does_not_wind_up() {
     // measured: conditioned 3.0e-3 (one sample's transition out of saturation), unconditioned
     // 2.78 (σ wound up by k2 × 3.8 s while saturated)
     assert!(oc <= 1e-2, "conditioned law overshoots by {oc}");
-    assert!(on > 1.0, "the unconditioned law was expected to wind up (overshoot {on})");
+    assert!(
+        on > 1.0,
+        "the unconditioned law was expected to wind up (overshoot {on})"
+    );
     assert!(oc * 100.0 < on);
     // conditioned: the fixed point s = Ts d, σ = −d at the end
     let last = tc.last().unwrap();

@@ -270,7 +270,13 @@ fn kappa_does_not_drift_with_ts_implicit() {
     // explicit: grows, and more at the larger Ts
     assert!(ge2 > 5.0 * ge3 && ge3 > 0.0, "explicit {ge3} {ge2}");
     // implicit: none at Ts = 1e-3, a fifth of the explicit growth at 1e-2
-    assert!(gi3.abs() < 0.1 * ge3 && gi2.abs() < 0.2 * ge2, "implicit {gi3} {gi2}");
+    assert!(
+        gi3.abs() < 0.1 * ge3 && gi2.abs() < 0.2 * ge2,
+        "implicit {gi3} {gi2}"
+    );
     // the final κ̂ hardly depends on Ts
-    assert!((ki2 - ki3).abs() < 0.1 * (ke2 - ke3), "implicit {ki3} {ki2}, explicit {ke3} {ke2}");
+    assert!(
+        (ki2 - ki3).abs() < 0.1 * (ke2 - ke3),
+        "implicit {ki3} {ki2}, explicit {ke3} {ke2}"
+    );
 }

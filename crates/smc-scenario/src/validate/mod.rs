@@ -154,7 +154,8 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
     if simulation.discretisation == crate::spec::Discretisation::Implicit
         && matches!(
             controller,
-            crate::spec::ControllerSpec::TsmcLmi { .. } | crate::spec::ControllerSpec::SmcNdo { .. }
+            crate::spec::ControllerSpec::TsmcLmi { .. }
+                | crate::spec::ControllerSpec::SmcNdo { .. }
         )
     {
         return Err(source.invalid(

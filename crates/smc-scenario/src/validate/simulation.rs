@@ -5,8 +5,9 @@ use smc_integrate::DpOptions;
 
 use crate::raw::{RawActuator, RawIntegrator, RawSimulation};
 use crate::spec::{
-    num, ActuatorSpec, Discretisation, IntegratorSpec, Mode, Scenario, ScenarioError, SimulationSpec,
-    DEFAULT_DIVERGENCE_BOUND, DEFAULT_H, DEFAULT_OUTPUT_POINTS, MAX_FIXED_STEPS, MAX_RECORD_BYTES,
+    num, ActuatorSpec, Discretisation, IntegratorSpec, Mode, Scenario, ScenarioError,
+    SimulationSpec, DEFAULT_DIVERGENCE_BOUND, DEFAULT_H, DEFAULT_OUTPUT_POINTS, MAX_FIXED_STEPS,
+    MAX_RECORD_BYTES,
 };
 
 /// `[actuator]` (absent: no saturation, as in the paper).
