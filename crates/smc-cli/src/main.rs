@@ -180,25 +180,8 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             }
-            eprintln!("error: {}", chain(&e));
+            eprintln!("error: {}", smc_scenario::error_chain(e.as_ref()));
             ExitCode::from(1)
         }
     }
-}
-
-/// An error and its causes in one line, each cause once: a cause whose text the message so far
-/// already contains (an error that prints its source and also returns it) is skipped.
-fn chain(e: &anyhow::Error) -> String {
-    let mut out = String::new();
-    for c in e.chain() {
-        let text = c.to_string();
-        if out.contains(&text) {
-            continue;
-        }
-        if !out.is_empty() {
-            out.push_str(": ");
-        }
-        out.push_str(&text);
-    }
-    out
 }

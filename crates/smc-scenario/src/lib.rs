@@ -114,14 +114,17 @@ pub fn override_t_final(sc: &mut Scenario, t: f64) -> Result<(), ScenarioError> 
     })
 }
 
-/// An error and its sources in one line, `"outer: inner: …"` (each cause once: a message that
-/// already ends with its source's text is not repeated).
+/// An error and its sources in one line, `"outer: inner: …"`, each cause once: a cause whose text
+/// the message so far already contains (an error that prints its source and also returns it) is
+/// skipped. The `smc` binary prints every error through this function.
 pub fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
     let mut out = e.to_string();
     let mut cur = e.source();
     while let Some(c) = cur {
         let text = c.to_string();
-        if !out.ends_with(&text) {
+        // A cause whose text a wrapper already quoted (anywhere, not only at the end) is not
+        // repeated: `smc` prints this chain for every error.
+        if !out.contains(&text) {
             out.push_str(": ");
             out.push_str(&text);
         }
