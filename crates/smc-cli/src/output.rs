@@ -284,6 +284,24 @@ fn resolve(target: &Path) -> Result<PathBuf, OutputError> {
     }
 }
 
+/// Takes the writer's lock of directory `target` in place (`smc sweep` and `smc sweep merge`
+/// write into their `--out` directly, journal first, rather than through a [`StagedDir`]):
+/// the same lock file a [`StagedDir`] of that target takes, so a second `smc` writing the same
+/// directory fails with [`OutputError::InUse`] instead of interleaving its rows with the first
+/// one's. Released when the returned guard drops.
+pub fn lock_in_place(target: &Path) -> Result<impl Drop, OutputError> {
+    let target_resolved = resolve(target)?;
+    let parent = match target_resolved.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    fs::create_dir_all(&parent).map_err(io_err(&parent))?;
+    let name = target_resolved
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    DirLock::acquire(target, &parent, &name)
+}
+
 impl StagedDir {
     /// Checks that `target` may be (re)placed, takes its lock (or fails with
     /// [`OutputError::InUse`]), removes stale staging directories of dead processes beside it

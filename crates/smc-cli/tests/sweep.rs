@@ -945,3 +945,42 @@ fn shard_len_counts_the_shard_arithmetically() {
     }
     assert_eq!(smc_cli::sweep::shard_len(u64::MAX, 0, 1), u64::MAX);
 }
+
+/// Two writers of one `--out`: a sweep or a merge into a directory whose lock a live process
+/// holds is refused, naming the lock, before it writes anything (it would otherwise append its
+/// rows to the other sweep's journal). The lock is taken in place, beside the directory, as
+/// `smc run` takes it for its staged output.
+#[test]
+fn sweep_and_merge_into_a_directory_another_smc_holds_are_refused() {
+    let sc = load(&duffing(""));
+    let out = tmp("locked");
+    let lock_of = |d: &Path| {
+        let name = d.file_name().unwrap().to_string_lossy().into_owned();
+        d.parent().unwrap().join(format!(".{name}.lock"))
+    };
+    let lock = lock_of(&out);
+    let lock_name = lock.file_name().unwrap().to_string_lossy().into_owned();
+    let _ = fs::remove_file(&lock);
+    // This test process is alive: the lock is not stale.
+    fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
+    let refused = |e: SweepError| {
+        let text = e.to_string();
+        assert!(
+            text.contains("in use by another smc process") && text.contains(&lock_name),
+            "{text}"
+        );
+    };
+    refused(run_sweep(&sc, &opts(2, 1), &out).unwrap_err());
+    assert!(!out.exists(), "nothing written while the lock is held");
+    let src = tmp("locked-src");
+    run_sweep(&sc, &opts(2, 1), &src).unwrap();
+    refused(merge(&[src.clone()], &out, false).unwrap_err());
+    assert!(!out.exists());
+    // Released: both go through, and the guard removes its lock file again.
+    fs::remove_file(&lock).unwrap();
+    merge(&[src], &out, false).unwrap();
+    assert!(!lock.exists());
+    let out2 = tmp("locked-2");
+    run_sweep(&sc, &opts(2, 1), &out2).unwrap();
+    assert!(!lock_of(&out2).exists());
+}

@@ -112,6 +112,10 @@ pub enum SweepError {
     /// The shard or run count is out of range (bad command line: exit code 2).
     #[error("{0}")]
     Options(String),
+    /// Another `smc` holds the output directory's lock (a concurrent sweep or merge into the
+    /// same `--out`).
+    #[error(transparent)]
+    InUse(#[from] crate::output::OutputError),
     /// A manifest written before sweeps recorded their effective scenario: what it ran (its
     /// horizon after `--t-final`, …) is unknown, so it is neither resumed nor merged.
     #[error("{}: written by an older smc that did not record the effective scenario (horizon t_final and other overrides), so it cannot be checked against this sweep; rerun the sweep into a new --out", path.display())]
@@ -479,6 +483,9 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
             )));
         }
     }
+    // One writer per directory: a second sweep into the same --out would append its rows to
+    // this one's journal.
+    let _lock = crate::output::lock_in_place(out)?;
     let spec = spec_of(sc);
     let cols = Columns::new(sc, &spec);
     let id = identity(sc);
@@ -646,6 +653,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, figures: bool) -> Result<Summary, Swe
             dir: d.to_path_buf(),
         })
     };
+    let _lock = crate::output::lock_in_place(out)?;
     let m0 = load(first)?;
     let cols = columns_from_header(&m0.header).ok_or_else(|| SweepError::Manifest {
         path: first.join("sweep.json"),
