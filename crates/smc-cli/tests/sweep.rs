@@ -974,7 +974,7 @@ fn sweep_and_merge_into_a_directory_another_smc_holds_are_refused() {
     assert!(!out.exists(), "nothing written while the lock is held");
     let src = tmp("locked-src");
     run_sweep(&sc, &opts(2, 1), &src).unwrap();
-    refused(merge(&[src.clone()], &out, false).unwrap_err());
+    refused(merge(std::slice::from_ref(&src), &out, false).unwrap_err());
     assert!(!out.exists());
     // Released: both go through, and the guard removes its lock file again.
     fs::remove_file(&lock).unwrap();
