@@ -74,7 +74,7 @@ fn main() {
         z: z0,
         ..Default::default()
     };
-    ctl.init_memory(0.0, &st.z, &mut st.w);
+    ctl.start(0.0, &st.z, &mut st.w);
     let mut dw = [0f32; 3];
 
     // host timer overhead (an empty timed interval), subtracted from the tick statistics

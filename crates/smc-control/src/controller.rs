@@ -645,6 +645,15 @@ where
     fn init_memory(&self, _t0: T, _z0: &[T], w0: &mut [T]) {
         self.law.init(w0);
     }
+    /// Resets the surface's initial-state constant from `z0` (`‖z1(0)‖` of eq. 9, through
+    /// [`SlidingSurface::reset_initial_state`]), clears the latest fault and writes the law's
+    /// initial memory: the surface is the only owner of `‖z1(0)‖`, and this is the only place
+    /// a run's z0 reaches it.
+    fn start(&mut self, t0: T, z0: &[T], w0: &mut [T]) {
+        self.surface.reset_initial_state(z0);
+        self.fault = None;
+        self.init_memory(t0, z0, w0);
+    }
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
         // decided at construction: a constant B* never enters the per-evaluation update
         if self.varying.is_some() {

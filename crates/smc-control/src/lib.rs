@@ -57,7 +57,7 @@
 //!
 //! let (h, mut t) = (1e-4, 0.0);
 //! let (mut z, mut w) = (z0, [0.0; 3]);
-//! ctl.init_memory(t, &z, &mut w);
+//! ctl.start(t, &z, &mut w); // fixes ‖z1(0)‖ of eq. (9) from z and writes the memory
 //! let (mut u, mut s, mut dw, mut dz) = ([0.0; 2], [0.0; 2], [0.0; 3], [0.0; 3]);
 //! let lyap = Theorem2Lyapunov::new(&PaperAstaGains::LORENZ, 1.0)?;
 //! let mut v2_first = None;

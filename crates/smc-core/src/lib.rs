@@ -165,6 +165,14 @@ pub trait SlidingSurface<T: Real> {
     /// The constant linear part `Q` (column-major m×n) into `q`; it equals the Jacobian on the
     /// z2 columns everywhere.
     fn linear_part(&self, q: &mut [T]);
+    /// Fixes the constants that depend on the run's initial state from `z0` (length n, finite
+    /// entries: callers check, a surface leaves itself unchanged otherwise). For the paper's
+    /// surface this is `‖z1(0)‖` of eq. (9); surfaces without such a constant ignore the call
+    /// (the default). Called by [`Controller::start`] — the one place a run's initial state
+    /// reaches the surface.
+    fn reset_initial_state(&mut self, z0: &[T]) {
+        let _ = z0;
+    }
 }
 
 /// Names a component of a controller's state for recording (`sigma1`, `kappa_hat`, …).
@@ -276,8 +284,21 @@ pub trait Controller<T: Real> {
     fn input_dim(&self) -> usize;
     /// The length of the controller's own state w (0 for memoryless laws).
     fn memory_dim(&self) -> usize;
-    /// Initial controller state for a run starting at `(t0, z0)` into `w0`.
+    /// Initial controller state for a run starting at `(t0, z0)` into `w0`. A pure query: it
+    /// changes nothing in the controller (so it may also be asked for a default memory at
+    /// sampled points, as `smc_control::lyapunov` does). To *start a run* use
+    /// [`Controller::start`], which also fixes what the law takes from the initial state.
     fn init_memory(&self, t0: T, z0: &[T], w0: &mut [T]);
+    /// Starts a run at `(t0, z0)`: fixes every constant the law takes from the run's initial
+    /// state — for the paper's surface `‖z1(0)‖` of eq. (9), through
+    /// [`SlidingSurface::reset_initial_state`] — and writes the initial memory into `w0`
+    /// ([`Controller::init_memory`]). `smc-sim` calls it at the start of every run, so a
+    /// controller reused from another initial state behaves exactly as one built for it.
+    /// `z0` must have length n and finite entries (the simulator checks). Default:
+    /// [`Controller::init_memory`] only (laws with nothing taken from z0); wrappers forward it.
+    fn start(&mut self, t0: T, z0: &[T], w0: &mut [T]) {
+        self.init_memory(t0, z0, w0);
+    }
     /// Evaluates the law at `(t, z, w)`: writes u, s and ẇ. Must not depend on anything but its
     /// arguments (RK stages are trial points).
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>);
@@ -414,6 +435,9 @@ mod boxed {
         fn linear_part(&self, q: &mut [T]) {
             (**self).linear_part(q)
         }
+        fn reset_initial_state(&mut self, z0: &[T]) {
+            (**self).reset_initial_state(z0)
+        }
     }
 
     impl<T: Real, C: Controller<T> + ?Sized> Controller<T> for Box<C> {
@@ -431,6 +455,9 @@ mod boxed {
         }
         fn init_memory(&self, t0: T, z0: &[T], w0: &mut [T]) {
             (**self).init_memory(t0, z0, w0)
+        }
+        fn start(&mut self, t0: T, z0: &[T], w0: &mut [T]) {
+            (**self).start(t0, z0, w0)
         }
         fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
             (**self).compute(t, z, w, out)

@@ -137,9 +137,16 @@ impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
         (self.plant, self.controller)
     }
 
-    /// Writes `y0 = [z0; w0]` with `w0` from [`Controller::init_memory`]. Checks lengths and
-    /// finiteness of `z0` and `w0`.
-    pub fn initial_state(&self, t0: f64, z0: &[f64], y0: &mut [f64]) -> Result<(), ConfigError> {
+    /// Starts a run: writes `y0 = [z0; w0]` with `w0` from [`Controller::start`] (which also
+    /// fixes what the controller takes from z0, e.g. the surface's `‖z1(0)‖` of eq. 9, so a
+    /// reused controller runs as a fresh one). Checks lengths and finiteness of `z0` (before
+    /// the controller sees it) and `w0`.
+    pub fn initial_state(
+        &mut self,
+        t0: f64,
+        z0: &[f64],
+        y0: &mut [f64],
+    ) -> Result<(), ConfigError> {
         if z0.len() != self.n {
             return Err(ConfigError::DimensionMismatch {
                 what: "initial state z0",
@@ -163,7 +170,7 @@ impl<P: Plant<f64>, C: Controller<f64>> ClosedLoop<P, C> {
         }
         let (z, w) = y0.split_at_mut(self.n);
         z.copy_from_slice(z0);
-        self.controller.init_memory(t0, z0, w);
+        self.controller.start(t0, z0, w);
         if let Some(i) = w.iter().position(|x| !x.is_finite()) {
             return Err(ConfigError::NonFiniteInitial {
                 what: "controller memory w0 (init_memory)",

@@ -312,6 +312,9 @@ impl<C: Controller<f64>> Controller<f64> for Noisy<C> {
     fn init_memory(&self, t0: f64, z0: &[f64], w0: &mut [f64]) {
         self.inner.init_memory(t0, z0, w0);
     }
+    fn start(&mut self, t0: f64, z0: &[f64], w0: &mut [f64]) {
+        self.inner.start(t0, z0, w0);
+    }
     fn compute(&mut self, t: f64, z: &[f64], w: &[f64], out: ControlOutput<'_, f64>) {
         let k = (t / self.ts).round() as u64;
         self.buf.clear();

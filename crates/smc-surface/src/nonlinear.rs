@@ -621,6 +621,13 @@ where
     fn linear_part(&self, q: &mut [T]) {
         q.copy_from_slice(self.q.as_slice());
     }
+
+    /// `‖z1(0)‖ = ‖z0[..n−m]‖`, exactly as [`NonlinearSurface::new`] computes it from
+    /// [`InitialState::Z`] (so a surface reset to the z0 it was built from is bit-identical).
+    /// A `z0` of the wrong length or with non-finite entries leaves the surface unchanged.
+    fn reset_initial_state(&mut self, z0: &[T]) {
+        let _ = self.set_initial_state(InitialState::Z(z0));
+    }
 }
 
 #[cfg(feature = "std")]

@@ -63,6 +63,11 @@ impl<C: Controller<f64>> Controller<f64> for NoisyController<C> {
     fn init_memory(&self, t0: f64, z0: &[f64], w0: &mut [f64]) {
         self.inner.init_memory(t0, z0, w0);
     }
+    /// Forwards the true z0 (the noise acts on measurements during the run, not on the
+    /// initial state the surface is fixed from).
+    fn start(&mut self, t0: f64, z0: &[f64], w0: &mut [f64]) {
+        self.inner.start(t0, z0, w0);
+    }
     fn compute(&mut self, t: f64, z: &[f64], w: &[f64], out: ControlOutput<'_, f64>) {
         // A relative slack puts sample instants k·Ts (computed with rounding) into slot k.
         let k = (t / self.slot + 1e-6).floor().max(0.0) as u64;
