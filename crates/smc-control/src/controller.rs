@@ -702,7 +702,8 @@ where
         }
     }
 
-    /// Forms `B*(t, z)`, checks it (finite, z1 rows zero: eq. 7), forms `QB*(t, z) = Q2 B2(t, z)`,
+    /// Asks the model whether `(t, z)` is in its domain ([`NominalModel::domain_fault`]), forms
+    /// `B*(t, z)`, checks it (finite, z1 rows zero: eq. 7), forms `QB*(t, z) = Q2 B2(t, z)`,
     /// its extreme singular values and the condition check against `max_condition`, then its
     /// inverse; stores `QB*`, `(QB*)⁻¹`, `‖QB*‖₂` (the law's context, eq. 26/28) and `cond₂`.
     /// On an error nothing is stored.
@@ -710,6 +711,9 @@ where
         let Some(vg) = self.varying.as_mut() else {
             return Ok(());
         };
+        if let Some(f) = self.model.domain_fault(t, z) {
+            return Err(f);
+        }
         self.model.input_matrix_at(t, z, vg.bstar.as_mut_slice());
         let (n, m) = vg.bstar.shape();
         let k = n - m;

@@ -98,6 +98,15 @@ pub trait NominalModel<T: Real> {
     fn constant_input(&self) -> bool {
         true
     }
+    /// `Some` when `(t, z)` lies outside the region where the model is defined (e.g. a
+    /// coordinate singularity such as the Euler-angle one of a quadrotor's `B2(η)`): a
+    /// controller asks before it evaluates `B*(t, z)` and reports the answer as its fault
+    /// instead of producing an input from a meaningless gain. Default: `None` (defined
+    /// everywhere). Read per evaluation only for models with a state-dependent `B*`.
+    fn domain_fault(&self, t: T, z: &[T]) -> Option<ControllerFault> {
+        let _ = (t, z);
+        None
+    }
 }
 
 /// The nalgebra dimension types of a model (`Const<K>` for sizes fixed at compile time, `Dyn`
@@ -227,6 +236,16 @@ pub enum ControllerFault {
         /// The admissible magnitude (relative tolerance × max|B*|).
         tolerance: f64,
     },
+    /// The state lies outside the model's domain ([`NominalModel::domain_fault`]), e.g. too
+    /// close to a coordinate singularity: `value` (what `what` names) is beyond `limit`.
+    OutsideModelDomain {
+        /// What is measured, e.g. `"|cos θ| (Euler-angle singularity at θ = ±90°)"`.
+        what: &'static str,
+        /// Its value at the state.
+        value: f64,
+        /// The admissible limit.
+        limit: f64,
+    },
     /// An entry of `B*(t, z)` is NaN or infinite.
     NonFiniteInputMatrix {
         /// Row (0-based).
@@ -262,6 +281,10 @@ impl core::fmt::Display for ControllerFault {
                 f,
                 "B*(t, z) is not in regular form: B*[{row}][{col}] = {value:e} \
                  (|.| > {tolerance:e}) on a z1 row"
+            ),
+            ControllerFault::OutsideModelDomain { what, value, limit } => write!(
+                f,
+                "state outside the model's domain: {what} = {value:e} is beyond the limit {limit:e}"
             ),
             ControllerFault::NonFiniteInputMatrix { row, col, value } => {
                 write!(f, "B*(t, z)[{row}][{col}] = {value} is not finite")
@@ -353,6 +376,9 @@ mod boxed {
         }
         fn constant_input(&self) -> bool {
             (**self).constant_input()
+        }
+        fn domain_fault(&self, t: T, z: &[T]) -> Option<ControllerFault> {
+            (**self).domain_fault(t, z)
         }
     }
 

@@ -21,7 +21,10 @@
 //! * Systems: [`systems::duffing`] (eq. 39–40), [`systems::lorenz`] (eq. 41–42), and two that
 //!   the paper does not use, so the library is not tied to its examples:
 //!   [`systems::chen`] (3 states, 2 inputs) and [`systems::hyper_rossler`] (4 states,
-//!   2 inputs, a vector z1 with n − m = 2).
+//!   2 inputs, a vector z1 with n − m = 2); and two plants with a state-dependent input gain:
+//!   [`systems::manipulator`] (planar two-link arm, `B2(z) = M(q)⁻¹`, payload and friction
+//!   uncertainty) and [`systems::quadrotor`] (attitude in Euler angles, `B2(η) = W(η) J⁻¹`,
+//!   inertia uncertainty and a gust, refusing states near the Euler singularity).
 //! * Feature `linalg` (std, `f64`): `GeneralModel` / `GeneralPlant`, a plant given in
 //!   general coordinates `ẋ = A x + B f(t, x) + B (u + d)`, brought to regular form by
 //!   `smc_linalg::RegularForm` (eq. 4–8) and acting in `z = T x`, with states reported in both
