@@ -81,6 +81,42 @@ pub enum RawPlant {
         /// d (default 0.05).
         d: Option<f64>,
     },
+    /// Planar two-link manipulator, n = 4, m = 2, `B2(z) = M(q)⁻¹`
+    /// (`smc_plant::systems::manipulator`; defaults: uniform rods of 1 kg and 1 m).
+    Manipulator {
+        /// Link 1 mass m1 (kg, > 0; default 1).
+        m1: Option<f64>,
+        /// Link 2 mass m2 (kg, > 0; default 1).
+        m2: Option<f64>,
+        /// Link 1 length l1 (m, > 0; default 1).
+        l1: Option<f64>,
+        /// Link 2 length l2 (m, > 0; default 1).
+        l2: Option<f64>,
+        /// Joint-1-to-centre-of-mass distance lc1 (m, in [0, l1]; default 0.5).
+        lc1: Option<f64>,
+        /// Joint-2-to-centre-of-mass distance lc2 (m, in [0, l2]; default 0.5).
+        lc2: Option<f64>,
+        /// Centroidal inertia I1 (kg·m², ≥ 0; default 1/12).
+        i1: Option<f64>,
+        /// Centroidal inertia I2 (kg·m², ≥ 0; default 1/12).
+        i2: Option<f64>,
+        /// Gravitational acceleration g0 (m/s²; default 9.81).
+        gravity: Option<f64>,
+        /// Payload at the tip that the model assumes (kg, ≥ 0; default 0).
+        payload: Option<f64>,
+    },
+    /// Quadrotor attitude in Z-Y-X Euler angles, n = 6, m = 3, `B2(η) = W(η) J⁻¹`
+    /// (`smc_plant::systems::quadrotor`; defaults: Bouabdallah's OS4 inertia).
+    Quadrotor {
+        /// Jx (kg·m², > 0; default 7.5e-3).
+        jx: Option<f64>,
+        /// Jy (kg·m², > 0; default 7.5e-3).
+        jy: Option<f64>,
+        /// Jz (kg·m², > 0; default 1.3e-2).
+        jz: Option<f64>,
+        /// The model's domain |cos θ| ≥ min_cos_pitch (in (0, 1); default 0.1).
+        min_cos_pitch: Option<f64>,
+    },
     /// A plant the caller supplies in Rust (`smc_scenario::build::build_with_plant`): the file
     /// gives only its dimensions.
     External {

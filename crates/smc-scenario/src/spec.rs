@@ -12,7 +12,7 @@ use smc_control::{
     SuperTwistingGains, UnitVectorStaGains,
 };
 use smc_core::Switching;
-use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
+use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz, manipulator, quadrotor};
 
 use crate::locate::{locate, LineCol};
 
@@ -211,6 +211,12 @@ pub enum PlantSpec {
     Chen(chen::ChenParams),
     /// Rössler's hyperchaotic system (n = 4, m = 2), `smc_plant::systems::hyper_rossler`.
     HyperRossler(hyper_rossler::HyperRosslerParams),
+    /// The planar two-link manipulator (n = 4, m = 2, `B2(z) = M(q)⁻¹`),
+    /// `smc_plant::systems::manipulator`.
+    Manipulator(manipulator::ManipulatorParams),
+    /// The quadrotor attitude (n = 6, m = 3, `B2(η) = W(η) J⁻¹`),
+    /// `smc_plant::systems::quadrotor`.
+    Quadrotor(quadrotor::QuadrotorParams),
     /// A plant the caller supplies in Rust (`build::build_with_plant`); the file gives n, m.
     External {
         /// n.
@@ -243,7 +249,8 @@ impl PlantSpec {
         match self {
             Self::Duffing { .. } => (2, 1),
             Self::Lorenz { .. } | Self::Chen { .. } => (3, 2),
-            Self::HyperRossler { .. } => (4, 2),
+            Self::HyperRossler { .. } | Self::Manipulator(_) => (4, 2),
+            Self::Quadrotor(_) => (6, 3),
             Self::External { n, m } => (*n, *m),
             Self::Linear { a, b, .. } => (a.rows, b.cols),
         }
@@ -255,6 +262,8 @@ impl PlantSpec {
             Self::Lorenz { .. } => "lorenz",
             Self::Chen { .. } => "chen",
             Self::HyperRossler { .. } => "hyper-rossler",
+            Self::Manipulator(_) => "manipulator",
+            Self::Quadrotor(_) => "quadrotor",
             Self::External { .. } => "external",
             Self::Linear { .. } => "linear",
         }
@@ -267,6 +276,17 @@ impl PlantSpec {
             Self::Lorenz(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
             Self::Chen(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
             Self::HyperRossler(p) => vec![("a", p.a), ("b", p.b), ("c", p.c), ("d", p.d)],
+            Self::Manipulator(p) => vec![
+                ("m1", p.mass[0]),
+                ("m2", p.mass[1]),
+                ("i1", p.inertia[0]),
+                ("i2", p.inertia[1]),
+            ],
+            Self::Quadrotor(p) => vec![
+                ("jx", p.inertia[0]),
+                ("jy", p.inertia[1]),
+                ("jz", p.inertia[2]),
+            ],
             Self::External { .. } | Self::Linear { .. } => Vec::new(),
         }
     }
@@ -277,6 +297,11 @@ impl PlantSpec {
             Self::Lorenz(p) => vec![&mut p.a, &mut p.b, &mut p.c],
             Self::Chen(p) => vec![&mut p.a, &mut p.b, &mut p.c],
             Self::HyperRossler(p) => vec![&mut p.a, &mut p.b, &mut p.c, &mut p.d],
+            Self::Manipulator(p) => {
+                let ([m1, m2], [i1, i2]) = (&mut p.mass, &mut p.inertia);
+                vec![m1, m2, i1, i2]
+            }
+            Self::Quadrotor(p) => p.inertia.iter_mut().collect(),
             Self::External { .. } | Self::Linear { .. } => Vec::new(),
         }
     }

@@ -126,15 +126,19 @@ impl QuadrotorParams {
         &self,
         unc: &QuadrotorUncertaintyParams,
     ) -> Result<QuadrotorPlant<T>, PlantError> {
-        finite(
-            "QuadrotorUncertaintyParams.inertia_error",
-            &unc.inertia_error,
-        )?;
-        let truth = Self {
-            inertia: [0, 1, 2].map(|i| self.inertia[i] * (1.0 + unc.inertia_error[i])),
+        UncertainPlant::new(
+            self.with_inertia_error(unc.inertia_error)?.model()?,
+            unc.disturbance()?,
+        )
+    }
+
+    /// The same body with inertia `J (1 + ε)` (the truth plant's); errors on a non-finite ε.
+    pub fn with_inertia_error(&self, eps: [f64; 3]) -> Result<Self, PlantError> {
+        finite("QuadrotorUncertaintyParams.inertia_error", &eps)?;
+        Ok(Self {
+            inertia: [0, 1, 2].map(|i| self.inertia[i] * (1.0 + eps[i])),
             ..*self
-        };
-        UncertainPlant::new(truth.model()?, unc.disturbance()?)
+        })
     }
 }
 

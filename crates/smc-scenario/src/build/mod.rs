@@ -13,7 +13,7 @@ use smc_control::{
     ReachingLaw, Saturation, SlidingModeController, SuperTwisting, UnitVectorSta,
 };
 use smc_core::{Controller, Disturbance, NominalModel, Plant, PlantInput, SlidingSurface};
-use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
+use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz, manipulator, quadrotor};
 use smc_plant::{
     ModelDims, NoDisturbance, PlantError, RegularFormModel, TimeScaled, UncertainPlant,
     ZeroNonlinearity,
@@ -103,8 +103,22 @@ pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError
         model.input_matrix(&mut b);
         (a, DMatrix::from_column_slice(n, m, &b))
     }
+    /// A mechanical plant `ż1 = z2`, `ż2 = a2(z) + B2(z) u` (z1 positions, z2 velocities):
+    /// `A*` has the exact z1 rows `[0 I]` and zero z2 rows (all of the z2 drift is the known
+    /// nonlinearity), `B*` is the model's value at its reference point `z = 0`. Theorem 1 and
+    /// Assumption 1 read only these: the z1 rows are what the sliding dynamics see.
+    fn mechanical<Mo: NominalModel<f64>>(model: &Mo) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (n, m) = (model.state_dim(), model.input_dim());
+        let k = n - m;
+        let a = DMatrix::from_fn(n, n, |i, j| if i < k && j == k + i { 1.0 } else { 0.0 });
+        let mut b = vec![0.0; n * m];
+        model.input_matrix(&mut b);
+        (a, DMatrix::from_column_slice(n, m, &b))
+    }
     let r = match &sc.plant {
         PlantSpec::External { .. } => return Err(external(sc)),
+        PlantSpec::Manipulator(p) => p.model().map(|x| mechanical(&x)),
+        PlantSpec::Quadrotor(p) => p.model().map(|x| mechanical(&x)),
         PlantSpec::Duffing(p) => p.model().map(|x| of(&x)),
         PlantSpec::Lorenz(p) => p.model().map(|x| of(&x)),
         PlantSpec::Chen(p) => p.model().map(|x| of(&x)),
@@ -197,6 +211,18 @@ pub fn build_plant_with(
             };
             p.model().and_then(|m| compose(m, u.disturbance()?, o))
         }
+        (PlantSpec::Manipulator(p), k) => {
+            let u = manipulator::ManipulatorUncertaintyParams::default().scaled(k.unwrap_or(0.0));
+            p.with_extra_payload(u.extra_payload)
+                .model()
+                .and_then(|m| compose(m, u.disturbance()?, o))
+        }
+        (PlantSpec::Quadrotor(p), k) => {
+            let u = quadrotor::QuadrotorUncertaintyParams::default().scaled(k.unwrap_or(0.0));
+            p.with_inertia_error(u.inertia_error)
+                .and_then(|p| p.model())
+                .and_then(|m| compose(m, u.disturbance()?, o))
+        }
         (PlantSpec::Duffing(p), None) => p.model().and_then(|m| compose(m, none, o)),
         (PlantSpec::Lorenz(p), None) => p.model().and_then(|m| compose(m, none, o)),
         (PlantSpec::Chen(p), None) => p.model().and_then(|m| compose(m, none, o)),
@@ -230,6 +256,8 @@ pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, Scenario
         PlantSpec::Lorenz(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Chen(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::HyperRossler(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Manipulator(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Quadrotor(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Linear { a, b, nonlinearity } => match nonlinearity {
             Nonlinearity::None => {
                 matrix_model(a, b, ZeroNonlinearity { m }).map(|x| Box::new(x) as _)

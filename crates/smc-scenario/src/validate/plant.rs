@@ -2,7 +2,8 @@
 
 use super::V;
 use crate::raw::{RawPlant, RawUncertainty};
-use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
+use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz, manipulator, quadrotor};
+use smc_plant::PlantError;
 
 use crate::spec::{Nonlinearity, PlantSpec, ScenarioError, UncertaintySpec};
 
@@ -50,6 +51,95 @@ pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError
                 d: v.opt_finite("plant.d", d, p.d)?,
                 ..p
             })
+        }
+        RawPlant::Manipulator {
+            m1,
+            m2,
+            l1,
+            l2,
+            lc1,
+            lc2,
+            i1,
+            i2,
+            gravity,
+            payload,
+        } => {
+            let d = manipulator::ManipulatorParams::default();
+            let p = manipulator::ManipulatorParams {
+                mass: [
+                    v.opt_finite("plant.m1", m1, d.mass[0])?,
+                    v.opt_finite("plant.m2", m2, d.mass[1])?,
+                ],
+                length: [
+                    v.opt_finite("plant.l1", l1, d.length[0])?,
+                    v.opt_finite("plant.l2", l2, d.length[1])?,
+                ],
+                com: [
+                    v.opt_finite("plant.lc1", lc1, d.com[0])?,
+                    v.opt_finite("plant.lc2", lc2, d.com[1])?,
+                ],
+                inertia: [
+                    v.opt_finite("plant.i1", i1, d.inertia[0])?,
+                    v.opt_finite("plant.i2", i2, d.inertia[1])?,
+                ],
+                gravity: v.opt_finite("plant.gravity", gravity, d.gravity)?,
+                payload: v.opt_finite("plant.payload", payload, d.payload)?,
+                ..d
+            };
+            p.validate().map_err(|e| {
+                let key = match &e {
+                    PlantError::InvalidParameter { name, .. } => match *name {
+                        "mass[0]" => "plant.m1",
+                        "mass[1]" => "plant.m2",
+                        "length[0]" => "plant.l1",
+                        "length[1]" => "plant.l2",
+                        "com[0]" => "plant.lc1",
+                        "com[1]" => "plant.lc2",
+                        "inertia[0]" => "plant.i1",
+                        "inertia[1]" => "plant.i2",
+                        "payload" => "plant.payload",
+                        _ => "plant",
+                    },
+                    _ => "plant",
+                };
+                v.src.rejected(key, e)
+            })?;
+            PlantSpec::Manipulator(p)
+        }
+        RawPlant::Quadrotor {
+            jx,
+            jy,
+            jz,
+            min_cos_pitch,
+        } => {
+            let d = quadrotor::QuadrotorParams::default();
+            let p = quadrotor::QuadrotorParams {
+                inertia: [
+                    v.opt_finite("plant.jx", jx, d.inertia[0])?,
+                    v.opt_finite("plant.jy", jy, d.inertia[1])?,
+                    v.opt_finite("plant.jz", jz, d.inertia[2])?,
+                ],
+                min_cos_pitch: v.opt_finite(
+                    "plant.min_cos_pitch",
+                    min_cos_pitch,
+                    d.min_cos_pitch,
+                )?,
+                ..d
+            };
+            p.validate().map_err(|e| {
+                let key = match &e {
+                    PlantError::InvalidParameter { name, .. } => match *name {
+                        "inertia[0]" => "plant.jx",
+                        "inertia[1]" => "plant.jy",
+                        "inertia[2]" => "plant.jz",
+                        "min_cos_pitch" => "plant.min_cos_pitch",
+                        _ => "plant",
+                    },
+                    _ => "plant",
+                };
+                v.src.rejected(key, e)
+            })?;
+            PlantSpec::Quadrotor(p)
         }
         RawPlant::External { n, m } => {
             if n > MAX_EXTERNAL_STATES {
@@ -131,7 +221,7 @@ pub(super) fn uncertainty(
                     if kind == "paper" && !paper_system {
                         return Err(v.src.invalid(
                             "uncertainty.kind",
-                            "\"paper\" uncertainty exists only for the paper's systems (duffing, lorenz); use \"builtin\" for chen and hyper-rossler",
+                            "\"paper\" uncertainty exists only for the paper's systems (duffing, lorenz); use \"builtin\" for chen, hyper-rossler, manipulator and quadrotor",
                         ));
                     }
                     if matches!(plant, PlantSpec::Linear { .. } | PlantSpec::External { .. }) {
