@@ -29,6 +29,7 @@
 
 pub mod build;
 pub mod design;
+pub mod expr;
 mod locate;
 pub mod raw;
 pub mod run;

@@ -99,6 +99,31 @@ pub enum RawPlant {
         /// n = 3, m = 2).
         nonlinearity: Option<String>,
     },
+    /// A plant written as expressions (`crate::expr`):
+    /// `ż = f(t, z) + [0; B2(t, z)] (u + d(t, z, u, s))`, d in `[uncertainty]`.
+    Custom {
+        /// The drift f(t, z), one expression per state (n = its length).
+        drift: Vec<String>,
+        /// The input gain B2(t, z), m×m as rows of expressions or numbers (default: the
+        /// identity, with `inputs` giving m).
+        b2: Option<Vec<Vec<RawExpr>>>,
+        /// m when `b2` is absent (B2 = I); if both are given they must agree.
+        inputs: Option<usize>,
+        /// Named constants of the expressions (the design model's values).
+        params: Option<std::collections::BTreeMap<String, f64>>,
+        /// Values the truth plant uses instead (a subset of `params`; default: the same).
+        truth_params: Option<std::collections::BTreeMap<String, f64>>,
+    },
+}
+
+/// One entry of an expression matrix: a number or an expression.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum RawExpr {
+    /// A number.
+    Num(f64),
+    /// An expression.
+    Text(String),
 }
 
 /// `[uncertainty]`.
@@ -110,6 +135,8 @@ pub struct RawUncertainty {
     pub kind: String,
     /// Multiplies d (default 1).
     pub scale: Option<f64>,
+    /// `kind = "expression"`: d(t, z, u, s), m expressions (`system = "custom"` only).
+    pub d: Option<Vec<String>>,
 }
 
 /// `[surface]`.

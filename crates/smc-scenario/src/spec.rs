@@ -227,6 +227,26 @@ pub enum PlantSpec {
         /// f.
         nonlinearity: Nonlinearity,
     },
+    /// A plant written as expressions, `ż = f(t, z) + [0; B2(t, z)] (u + d)`.
+    Custom(Box<CustomSpec>),
+}
+
+/// The checked `system = "custom"` plant: expression texts (compiled by [`crate::build`];
+/// validation has compiled each once) and the two parameter sets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CustomSpec {
+    /// n.
+    pub n: usize,
+    /// m.
+    pub m: usize,
+    /// f(t, z), n expressions.
+    pub drift: Vec<String>,
+    /// B2(t, z), m×m expressions, row-major.
+    pub b2: Vec<String>,
+    /// `[plant.params]`: the design model's values, sorted by name.
+    pub params: Vec<(String, f64)>,
+    /// The truth plant's values: `params` with `[plant.truth_params]` applied (same order).
+    pub truth_params: Vec<(String, f64)>,
 }
 
 impl PlantSpec {
@@ -246,6 +266,7 @@ impl PlantSpec {
             Self::HyperRossler { .. } => (4, 2),
             Self::External { n, m } => (*n, *m),
             Self::Linear { a, b, .. } => (a.rows, b.cols),
+            Self::Custom(c) => (c.n, c.m),
         }
     }
     /// Short name.
@@ -257,6 +278,7 @@ impl PlantSpec {
             Self::HyperRossler { .. } => "hyper-rossler",
             Self::External { .. } => "external",
             Self::Linear { .. } => "linear",
+            Self::Custom(_) => "custom",
         }
     }
     /// The named system's scalar parameters with their file keys, in file order (empty for a
@@ -267,7 +289,7 @@ impl PlantSpec {
             Self::Lorenz(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
             Self::Chen(p) => vec![("a", p.a), ("b", p.b), ("c", p.c)],
             Self::HyperRossler(p) => vec![("a", p.a), ("b", p.b), ("c", p.c), ("d", p.d)],
-            Self::External { .. } | Self::Linear { .. } => Vec::new(),
+            Self::External { .. } | Self::Linear { .. } | Self::Custom(_) => Vec::new(),
         }
     }
     /// Mutable references to the parameters of [`PlantSpec::named_params`], same order.
@@ -277,7 +299,7 @@ impl PlantSpec {
             Self::Lorenz(p) => vec![&mut p.a, &mut p.b, &mut p.c],
             Self::Chen(p) => vec![&mut p.a, &mut p.b, &mut p.c],
             Self::HyperRossler(p) => vec![&mut p.a, &mut p.b, &mut p.c, &mut p.d],
-            Self::External { .. } | Self::Linear { .. } => Vec::new(),
+            Self::External { .. } | Self::Linear { .. } | Self::Custom(_) => Vec::new(),
         }
     }
 }
@@ -291,6 +313,14 @@ pub enum UncertaintySpec {
     /// the paper's d (Section IV) for duffing and lorenz, the demonstration uncertainty of
     /// `smc_plant::systems::{chen, hyper_rossler}` for those.
     Paper {
+        /// Multiplier.
+        scale: f64,
+    },
+    /// d(t, z, u, s) written as m expressions (`system = "custom"`), times `scale`; evaluated
+    /// with the truth parameters.
+    Expression {
+        /// The expressions.
+        d: Vec<String>,
         /// Multiplier.
         scale: f64,
     },

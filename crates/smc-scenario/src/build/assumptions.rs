@@ -32,10 +32,16 @@ fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
     }
     let (a, b) = super::pair(sc)?;
     check_controllable(&a, &b, Tolerance::Auto).map_err(|e| {
-        let context = format!(
-            "Assumption 1 fails for system = \"{}\" with these parameters",
-            sc.plant.name()
-        );
+        let context = if matches!(sc.plant, PlantSpec::Custom(_)) {
+            "Assumption 1 fails for the linearization of system = \"custom\" at z = 0 \
+             (A* = ∂f/∂z, B* = [0; B2] at t = 0, z = 0)"
+                .to_string()
+        } else {
+            format!(
+                "Assumption 1 fails for system = \"{}\" with these parameters",
+                sc.plant.name()
+            )
+        };
         sc.source.rejected_in("plant", &context, e)
     })?;
     Ok(())
@@ -48,6 +54,12 @@ pub fn check_assumptions(sc: &Scenario) -> Result<(), ScenarioError> {
         PlantSpec::Linear { a, b, .. } => linear_pair(&sc.source, a, b),
         // The caller's model is checked when the controller is built around it.
         PlantSpec::External { .. } => Ok(()),
+        // finite at z(0) first (the linearization needs finite values), then Assumption 1 on
+        // the linearization at z = 0
+        PlantSpec::Custom(_) => {
+            super::check_custom(sc)?;
+            named_system(sc)
+        }
         _ => named_system(sc),
     }
 }

@@ -3,8 +3,12 @@
 //! name the scenario key responsible (exit code 2).
 
 mod assumptions;
+mod custom;
 
 pub use assumptions::check_assumptions;
+pub use custom::{
+    check_custom, custom_spec, linearize, ExprDisturbance, ExprModel, LINEARIZATION_STEP,
+};
 
 use nalgebra::{DMatrix, Dim, Dyn};
 use smc_compare::{CompareError, MatrixKey, SmcNdo, SmcNdoParams, TsmcLmi, TsmcLmiParams};
@@ -105,6 +109,7 @@ pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError
     }
     let r = match &sc.plant {
         PlantSpec::External { .. } => return Err(external(sc)),
+        PlantSpec::Custom(c) => return Ok(linearize(&ExprModel::new(sc, c, &c.params)?)),
         PlantSpec::Duffing(p) => p.model().map(|x| of(&x)),
         PlantSpec::Lorenz(p) => p.model().map(|x| of(&x)),
         PlantSpec::Chen(p) => p.model().map(|x| of(&x)),
@@ -151,11 +156,22 @@ pub fn build_plant_with(
 ) -> Result<Box<dyn Plant<f64>>, ScenarioError> {
     let k = match sc.uncertainty {
         UncertaintySpec::Paper { scale } => Some(scale),
-        UncertaintySpec::None => None,
+        // only with a custom plant (validation), which is built below
+        UncertaintySpec::None | UncertaintySpec::Expression { .. } => None,
     };
     let none = NoDisturbance { m: sc.m };
+    if let PlantSpec::Custom(c) = &sc.plant {
+        let model = ExprModel::new(sc, c, &c.truth_params)?;
+        let r = match &sc.uncertainty {
+            UncertaintySpec::Expression { d, scale } => {
+                compose(model, ExprDisturbance::new(sc, c, d, *scale)?, o)
+            }
+            _ => compose(model, none, o),
+        };
+        return r.map_err(|e| plant_err(sc, e));
+    }
     let r = match (&sc.plant, k) {
-        (PlantSpec::External { .. }, _) => return Err(external(sc)),
+        (PlantSpec::External { .. }, _) | (PlantSpec::Custom(_), _) => return Err(external(sc)),
         (PlantSpec::Duffing(p), Some(k)) => {
             let d = duffing::DuffingUncertaintyParams::default();
             let d = duffing::DuffingUncertaintyParams {
@@ -226,6 +242,7 @@ pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, Scenario
     let m = sc.m;
     let r: Result<Box<dyn NominalModel<f64>>, PlantError> = match &sc.plant {
         PlantSpec::External { .. } => return Err(external(sc)),
+        PlantSpec::Custom(c) => return Ok(Box::new(ExprModel::new(sc, c, &c.params)?)),
         PlantSpec::Duffing(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Lorenz(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Chen(p) => p.model().map(|x| Box::new(x) as _),

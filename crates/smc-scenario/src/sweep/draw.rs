@@ -66,6 +66,8 @@ pub fn plant_params(p: &PlantSpec) -> Vec<(String, f64)> {
             }
             v
         }
+        // the truth plant's values of [plant.params]: a mismatch draws around them
+        PlantSpec::Custom(c) => c.truth_params.clone(),
         named => named
             .named_params()
             .into_iter()
@@ -90,6 +92,11 @@ pub fn set_plant_params(p: &mut PlantSpec, values: &[f64]) {
             // Row-major nonzero entries of A, then of B: the order of `plant_params`.
             set_linear(a, &mut it);
             set_linear(b, &mut it);
+        }
+        PlantSpec::Custom(c) => {
+            for ((_, x), v) in c.truth_params.iter_mut().zip(it) {
+                *x = v;
+            }
         }
         named => {
             for (x, v) in named.named_params_mut().into_iter().zip(it) {
@@ -184,7 +191,7 @@ pub fn apply(sc: &Scenario, d: &Draw) -> (Scenario, Scenario) {
         let v: Vec<f64> = d.params.iter().map(|(_, x)| *x).collect();
         set_plant_params(&mut truth.plant, &v);
     }
-    if let (Some(k), UncertaintySpec::Paper { scale }) =
+    if let (Some(k), UncertaintySpec::Paper { scale } | UncertaintySpec::Expression { scale, .. }) =
         (d.uncertainty_scale, &mut truth.uncertainty)
     {
         *scale *= k;

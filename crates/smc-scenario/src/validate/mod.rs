@@ -5,6 +5,7 @@
 //! on it.
 
 mod controller;
+pub(crate) mod custom;
 mod plant;
 mod simulation;
 mod surface;

@@ -109,6 +109,13 @@ pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError
                 nonlinearity: nl,
             }
         }
+        RawPlant::Custom {
+            drift,
+            b2,
+            inputs,
+            params,
+            truth_params,
+        } => super::custom::custom(v, drift, b2, inputs, params, truth_params)?,
     };
     Ok(plant)
 }
@@ -122,9 +129,29 @@ pub(super) fn uncertainty(
     let uncertainty = match raw {
         None => UncertaintySpec::None,
         Some(u) => {
-            let kind = v.choice("uncertainty.kind", &u.kind, &["paper", "builtin", "none"])?;
+            let kind = v.choice(
+                "uncertainty.kind",
+                &u.kind,
+                &["paper", "builtin", "expression", "none"],
+            )?;
             let scale = v.opt_finite("uncertainty.scale", u.scale, 1.0)?;
+            if kind != "expression" && u.d.is_some() {
+                return Err(v.src.invalid(
+                    "uncertainty.d",
+                    "expressions for d are read only with kind = \"expression\"",
+                ));
+            }
+            if kind != "expression" && kind != "none" && matches!(plant, PlantSpec::Custom(_)) {
+                return Err(v.src.invalid(
+                    "uncertainty.kind",
+                    "a custom plant has no built-in uncertainty: use \"expression\" (with `d`) or \"none\"",
+                ));
+            }
             match kind {
+                "expression" => {
+                    let d = super::custom::uncertainty_expressions(v, u.d, plant)?;
+                    return Ok(UncertaintySpec::Expression { d, scale });
+                }
                 "paper" | "builtin" => {
                     let paper_system =
                         matches!(plant, PlantSpec::Duffing { .. } | PlantSpec::Lorenz { .. });

@@ -1,0 +1,180 @@
+use super::*;
+
+fn scope(params: &[(String, f64)]) -> Scope<'_> {
+    Scope {
+        layout: Layout { n: 3, m: 2 },
+        allow_u: true,
+        allow_s: true,
+        params,
+        what: "the test expression",
+    }
+}
+
+fn eval1(text: &str, t: f64, z: &[f64], u: &[f64], s: &[f64]) -> f64 {
+    let p = vec![("a".to_string(), 8.0), ("b".to_string(), 60.0)];
+    let prog = compile_texts(&[text], scope(&p)).unwrap();
+    let ev = Evaluator::new(prog);
+    let mut out = [f64::NAN];
+    ev.eval(t, z, u, s, &mut out);
+    out[0]
+}
+
+fn err(text: &str) -> ExprError {
+    let p = vec![("a".to_string(), 8.0)];
+    let mut sc = scope(&p);
+    sc.allow_u = false;
+    sc.allow_s = false;
+    compile_texts(&[text], sc).unwrap_err().1
+}
+
+#[test]
+fn precedence_and_associativity() {
+    let z = [2.0, 3.0, 5.0];
+    assert_eq!(eval1("1 + 2*3", 0.0, &z, &[], &[]), 7.0);
+    assert_eq!(eval1("2^3^2", 0.0, &z, &[], &[]), 512.0);
+    assert_eq!(eval1("-z1^2", 0.0, &z, &[], &[]), -4.0);
+    assert_eq!(eval1("(-z1)^2", 0.0, &z, &[], &[]), 4.0);
+    assert_eq!(eval1("2^-1", 0.0, &z, &[], &[]), 0.5);
+    assert_eq!(eval1("8 / 2 / 2", 0.0, &z, &[], &[]), 2.0);
+    assert_eq!(eval1("10 - 3 - 2", 0.0, &z, &[], &[]), 5.0);
+    assert_eq!(eval1("-a*z1 + a*z2", 0.0, &z, &[], &[]), 8.0);
+    assert_eq!(eval1("z3^0.5", 0.0, &z, &[], &[]), 5f64.powf(0.5));
+    assert_eq!(eval1("z2^4", 0.0, &z, &[], &[]), 81.0);
+    assert_eq!(eval1("1.5e1 + .5 + 2E-1", 0.0, &z, &[], &[]), 15.7);
+    assert_eq!(eval1("+z1", 0.0, &z, &[], &[]), 2.0);
+}
+
+#[test]
+fn variables_functions_and_constants() {
+    let (t, z, u, s) = (0.7, [0.3, -1.2, 2.5], [0.4, -0.9], [1e-3, -2e-3]);
+    let got = eval1(
+        "sqrt(norm(s1, s2)) * (0.5*z1*z1 + sin(2*t)*z1 + 0.2*z2 + z3 + t/6 + sin(2*t)^2) + 0.1*u1 + 0.5*u2",
+        t, &z, &u, &s,
+    );
+    // the same arithmetic in Rust, in the same order
+    let s2t = (2.0 * t).sin();
+    let k = (s[0] * s[0] + s[1] * s[1]).sqrt().sqrt();
+    let want = k * (0.5 * z[0] * z[0] + s2t * z[0] + 0.2 * z[1] + z[2] + t / 6.0 + s2t * s2t)
+        + 0.1 * u[0]
+        + 0.5 * u[1];
+    assert_eq!(got.to_bits(), want.to_bits());
+    assert_eq!(eval1("atan2(z1, z2)", t, &z, &u, &s), 0.3f64.atan2(-1.2));
+    assert_eq!(
+        eval1("min(z1, z2) + max(z1, z2)", t, &z, &u, &s),
+        0.3 + -1.2
+    );
+    assert_eq!(
+        eval1("sign(z2) + sign(0) + sat(z3) + sat(-0.5)", t, &z, &u, &s),
+        -1.0 + 0.0 + 1.0 - 0.5
+    );
+    assert_eq!(eval1("hypot(3, z1)", t, &z, &u, &s), 3f64.hypot(0.3));
+    use std::f64::consts::{E, PI};
+    assert_eq!(
+        eval1("norm(3, 4) + abs(z2) + pi - pi + e - e", t, &z, &u, &s),
+        5.0 + 1.2 + PI - PI + E - E
+    );
+    assert_eq!(eval1("exp(ln(z3)) - z3", t, &z, &u, &s).abs() < 1e-15, true);
+    assert_eq!(
+        eval1(
+            "log10(1000) + cbrt(27) + floor(z2) + ceil(z2)",
+            t,
+            &z,
+            &u,
+            &s
+        ),
+        3.0 + 3.0 - 2.0 - 1.0
+    );
+    assert_eq!(
+        eval1(
+            "tanh(z1) + cosh(0) + sinh(0) + tan(0) + asin(0) + acos(1) + atan(0)",
+            t,
+            &z,
+            &u,
+            &s
+        ),
+        0.3f64.tanh() + 1.0
+    );
+    // tiny and huge arguments of norm stay finite
+    assert_eq!(
+        eval1("norm(1e-200, 1e-200)", t, &z, &u, &s),
+        2f64.sqrt() * 1e-200
+    );
+    assert!(
+        (eval1("norm(1e200, 1e200)", t, &z, &u, &s) / (2f64.sqrt() * 1e200) - 1.0).abs() < 1e-15
+    );
+}
+
+#[test]
+fn constants_fold_and_repeats_are_shared() {
+    let p = vec![("a".to_string(), 8.0)];
+    let prog = compile_texts(&["a*2 + 1", "sin(2*t)*z1 + sin(2*t)^2"], scope(&p)).unwrap();
+    assert!(!prog.output_depends(0));
+    assert!(prog.output_depends(1));
+    // 2*t, sin, *z1, ^2 as a product, + : 5 instructions (sin(2*t) once), nothing for output 0
+    assert_eq!(prog.instructions(), 5, "{prog:?}");
+    let ev = Evaluator::new(prog);
+    let mut out = [0.0; 2];
+    ev.eval(0.3, &[2.0, 0.0, 0.0], &[], &[], &mut out);
+    let s = 0.6f64.sin();
+    assert_eq!(out, [17.0, s * 2.0 + s * s]);
+}
+
+#[test]
+fn errors_have_columns() {
+    let e = err("z1 + * z2");
+    assert_eq!(e.col, 6, "{e}");
+    let e = err("z1 + zz2");
+    assert_eq!(e.col, 6);
+    assert!(e.message.contains("unknown variable `zz2`"), "{e}");
+    let e = err("2*sinn(z1)");
+    assert_eq!(e.col, 3);
+    assert!(e.message.contains("unknown function `sinn`"), "{e}");
+    let e = err("z1 + z4");
+    assert_eq!(e.col, 6);
+    assert!(e.message.contains("n = 3"), "{e}");
+    let e = err("z1 - 0.1*u2");
+    assert_eq!(e.col, 10);
+    assert!(e.message.contains("may not depend on the input u"), "{e}");
+    let e = err("sqrt(s1)");
+    assert_eq!(e.col, 6);
+    assert!(e.message.contains("sliding variable"), "{e}");
+    let e = err("(z1 + 2");
+    assert_eq!(e.col, 8);
+    assert!(e.message.contains("`)`"), "{e}");
+    let e = err("");
+    assert_eq!(e.col, 1);
+    let e = err("2z1");
+    assert_eq!(e.col, 2);
+    let e = err("z1 # 2");
+    assert_eq!(e.col, 4);
+    let e = err("atan2(z1)");
+    assert_eq!(e.col, 1);
+    assert!(e.message.contains("2 argument"), "{e}");
+    let e = err("z1 ** 2");
+    assert_eq!(e.col, 4);
+    let e = err("sin z1");
+    assert_eq!(e.col, 5);
+    let e = err("sin + 1");
+    assert!(e.message.contains("is a function"), "{e}");
+    // columns count characters, not bytes
+    let e = err("zα + 1");
+    assert_eq!(e.col, 1);
+    let e = err("1 + (((((z1");
+    assert_eq!(e.col, 12);
+    let deep = format!(
+        "{}z1{}",
+        "(".repeat(MAX_DEPTH + 5),
+        ")".repeat(MAX_DEPTH + 5)
+    );
+    assert!(err(&deep).message.contains("nested deeper"));
+}
+
+#[test]
+fn names_reserved() {
+    for r in ["t", "z1", "u2", "s10", "sin", "norm", "pi", "e"] {
+        assert!(is_reserved(r), "{r}");
+    }
+    for r in ["a", "z", "z0", "z01", "mass", "l1"] {
+        assert!(!is_reserved(r), "{r}");
+    }
+}

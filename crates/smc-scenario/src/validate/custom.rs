@@ -1,0 +1,254 @@
+//! `system = "custom"`: the expressions of `[plant]` and `kind = "expression"` of
+//! `[uncertainty]`. Each expression is compiled here once, so every syntax error, unknown
+//! name, forbidden `u`/`s` is reported at its dotted key with the column inside the
+//! expression (finiteness at z(0) is checked after validation, `crate::build::check_custom`).
+
+use std::collections::BTreeMap;
+
+use super::V;
+use crate::expr::{self, ExprError, Layout, Scope};
+use crate::raw::RawExpr;
+use crate::spec::{num, CustomSpec, PlantSpec, ScenarioError, Source};
+
+/// Largest n of a custom plant (every expression is compiled and evaluated per RHS).
+pub const MAX_CUSTOM_STATES: usize = 1000;
+
+/// An expression error at `key`: `"column C of `text`: message"`.
+pub(crate) fn expr_error(src: &Source, key: &str, text: &str, e: &ExprError) -> ScenarioError {
+    src.invalid(
+        key,
+        format!("column {} of \"{text}\": {}", e.col, e.message),
+    )
+}
+
+fn param_table(
+    v: &V<'_>,
+    key: &str,
+    t: Option<BTreeMap<String, f64>>,
+) -> Result<Vec<(String, f64)>, ScenarioError> {
+    let mut out = Vec::new();
+    for (name, x) in t.unwrap_or_default() {
+        let k = format!("{key}.{name}");
+        let ident = name
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ident {
+            return Err(v.src.invalid(
+                k,
+                "a parameter name must be letters, digits and `_`, starting with a letter or `_`",
+            ));
+        }
+        if expr::is_reserved(&name) {
+            return Err(v.src.invalid(
+                k,
+                format!("`{name}` is reserved (a variable t, z1…, u1…, s1…, the constants pi, e, or a function)"),
+            ));
+        }
+        out.push((name, v.finite(&k, x)?));
+    }
+    Ok(out)
+}
+
+/// Compiles `texts` (keys `key_of(i)`) in `scope`, reporting the first error at its key.
+pub(crate) fn compile_at(
+    src: &Source,
+    texts: &[&str],
+    scope: Scope<'_>,
+    key_of: &dyn Fn(usize) -> String,
+) -> Result<expr::Program, ScenarioError> {
+    expr::compile_texts(texts, scope).map_err(|(i, e)| expr_error(src, &key_of(i), texts[i], &e))
+}
+
+/// `[plant] system = "custom"`.
+pub(super) fn custom(
+    v: &V<'_>,
+    drift: Vec<String>,
+    b2: Option<Vec<Vec<RawExpr>>>,
+    inputs: Option<usize>,
+    params: Option<BTreeMap<String, f64>>,
+    truth_params: Option<BTreeMap<String, f64>>,
+) -> Result<PlantSpec, ScenarioError> {
+    let n = drift.len();
+    if n < 2 {
+        return Err(v.src.invalid(
+            "plant.drift",
+            format!("needs one expression per state, n >= 2 of them; got {n}"),
+        ));
+    }
+    if n > MAX_CUSTOM_STATES {
+        return Err(v.src.invalid(
+            "plant.drift",
+            format!("at most {MAX_CUSTOM_STATES} states, got {n}"),
+        ));
+    }
+    let m = match (&b2, inputs) {
+        (Some(rows), Some(k)) if rows.len() != k => {
+            return Err(v.src.invalid(
+                "plant.inputs",
+                format!("is {k} but plant.b2 has {} rows (B2 is m×m)", rows.len()),
+            ))
+        }
+        (Some(rows), _) => rows.len(),
+        (None, Some(k)) => k,
+        (None, None) => {
+            return Err(v.src.invalid(
+                "plant",
+                "system = \"custom\" needs `b2` (the m×m input gain) or `inputs = m` (B2 = I)",
+            ))
+        }
+    };
+    let m_key = if b2.is_some() {
+        "plant.b2"
+    } else {
+        "plant.inputs"
+    };
+    if m == 0 || m >= n {
+        return Err(v.src.invalid(
+            m_key,
+            format!("need 1 <= m < n = {n} inputs (n = number of drift expressions), got m = {m}"),
+        ));
+    }
+    let b2_texts: Vec<String> = match b2 {
+        None => (0..m * m)
+            .map(|k| if k / m == k % m { "1" } else { "0" }.to_string())
+            .collect(),
+        Some(rows) => {
+            let mut out = Vec::with_capacity(m * m);
+            for (i, row) in rows.into_iter().enumerate() {
+                if row.len() != m {
+                    return Err(v.src.invalid(
+                        format!("plant.b2[{i}]"),
+                        format!("row {i} has {} entries; B2 is m×m = {m}×{m}", row.len()),
+                    ));
+                }
+                for (j, x) in row.into_iter().enumerate() {
+                    out.push(match x {
+                        RawExpr::Num(x) => {
+                            let x = v.finite(&format!("plant.b2[{i}][{j}]"), x)?;
+                            // shortest round-trip text: the same number when parsed back
+                            format!("{x:?}")
+                        }
+                        RawExpr::Text(s) => s,
+                    });
+                }
+            }
+            out
+        }
+    };
+    let params = param_table(v, "plant.params", params)?;
+    let overrides = param_table(v, "plant.truth_params", truth_params)?;
+    let mut truth = params.clone();
+    for (name, x) in overrides {
+        match truth.iter_mut().find(|(p, _)| *p == name) {
+            Some(slot) => slot.1 = x,
+            None => {
+                return Err(v.src.invalid(
+                    format!("plant.truth_params.{name}"),
+                    format!(
+                        "`{name}` is not in [plant.params] (truth_params changes the value of a parameter the model has; got {} for it)",
+                        num(x)
+                    ),
+                ))
+            }
+        }
+    }
+    let spec = CustomSpec {
+        n,
+        m,
+        drift,
+        b2: b2_texts,
+        params,
+        truth_params: truth,
+    };
+    check_plant_expressions(v.src, &spec)?;
+    Ok(PlantSpec::Custom(Box::new(spec)))
+}
+
+/// The scopes of the drift and of B2: neither may read u or s.
+pub(crate) fn plant_scope<'a>(
+    c: &CustomSpec,
+    params: &'a [(String, f64)],
+    what: &'a str,
+) -> Scope<'a> {
+    Scope {
+        layout: Layout { n: c.n, m: c.m },
+        allow_u: false,
+        allow_s: false,
+        params,
+        what,
+    }
+}
+
+/// The scope of d(t, z, u, s): u and s allowed, the truth parameters.
+pub(crate) fn uncertainty_scope(c: &CustomSpec) -> Scope<'_> {
+    Scope {
+        layout: Layout { n: c.n, m: c.m },
+        allow_u: true,
+        allow_s: true,
+        params: &c.truth_params,
+        what: "the uncertainty d(t, z, u, s)",
+    }
+}
+
+/// Compiles the drift and B2 expressions once, for the error positions.
+fn check_plant_expressions(src: &Source, c: &CustomSpec) -> Result<(), ScenarioError> {
+    let drift: Vec<&str> = c.drift.iter().map(String::as_str).collect();
+    compile_at(
+        src,
+        &drift,
+        plant_scope(c, &c.params, "the drift f(t, z)"),
+        &|i| format!("plant.drift[{i}]"),
+    )?;
+    let b2: Vec<&str> = c.b2.iter().map(String::as_str).collect();
+    let m = c.m;
+    compile_at(
+        src,
+        &b2,
+        plant_scope(c, &c.params, "the input gain B2(t, z)"),
+        &|k| format!("plant.b2[{}][{}]", k / m, k % m),
+    )?;
+    Ok(())
+}
+
+/// `[uncertainty] kind = "expression"`: `d`, m expressions, compiled once.
+pub(super) fn uncertainty_expressions(
+    v: &V<'_>,
+    d: Option<Vec<String>>,
+    plant: &PlantSpec,
+) -> Result<Vec<String>, ScenarioError> {
+    let PlantSpec::Custom(c) = plant else {
+        return Err(v.src.invalid(
+            "uncertainty.kind",
+            format!(
+                "\"expression\" needs system = \"custom\" (its variables z1…, u1…, s1… and params), got system = \"{}\"",
+                plant.name()
+            ),
+        ));
+    };
+    let Some(d) = d else {
+        return Err(v.src.invalid(
+            "uncertainty",
+            format!(
+                "kind = \"expression\" needs `d`, {} expressions d(t, z, u, s)",
+                c.m
+            ),
+        ));
+    };
+    if d.len() != c.m {
+        return Err(v.src.invalid(
+            "uncertainty.d",
+            format!(
+                "needs m = {} expressions (one per input), got {}",
+                c.m,
+                d.len()
+            ),
+        ));
+    }
+    let texts: Vec<&str> = d.iter().map(String::as_str).collect();
+    compile_at(v.src, &texts, uncertainty_scope(c), &|i| {
+        format!("uncertainty.d[{i}]")
+    })?;
+    Ok(d)
+}
