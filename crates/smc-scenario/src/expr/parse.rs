@@ -116,12 +116,14 @@ fn lex(text: &str) -> Result<Lexer, ExprError> {
                 '(' => Tok::LParen,
                 ')' => Tok::RParen,
                 ',' => Tok::Comma,
-                _ => return Err(ExprError::new(
-                    col,
-                    format!(
+                _ => {
+                    return Err(ExprError::new(
+                        col,
+                        format!(
                         "unexpected character `{c}` (operators: + - * / ^, parentheses, commas)"
                     ),
-                )),
+                    ))
+                }
             };
             // `**` as a power would be a silent surprise: name it.
             if c == '*' && chars.get(i + 1) == Some(&'*') {

@@ -13,12 +13,35 @@ use crate::spec::{num, CustomSpec, PlantSpec, ScenarioError, Source};
 /// Largest n of a custom plant (every expression is compiled and evaluated per RHS).
 pub const MAX_CUSTOM_STATES: usize = 1000;
 
-/// An expression error at `key`: `"column C of `text`: message"`.
+/// An expression error at `key`: `"column C of `text`: message"`. When the expression is
+/// written in the file as a one-line string without escapes (`"…"` or `'…'`), the reported
+/// file position is that of column C inside it (so `FILE:LINE:COL` points at the offending
+/// character); otherwise it is the position of the value.
 pub(crate) fn expr_error(src: &Source, key: &str, text: &str, e: &ExprError) -> ScenarioError {
-    src.invalid(
+    let mut err = src.invalid(
         key,
         format!("column {} of \"{text}\": {}", e.col, e.message),
-    )
+    );
+    if let ScenarioError::Invalid(d) = &mut err {
+        if let Some(p) = d.pos {
+            if let Some(line) = src.text.lines().nth(p.line - 1) {
+                let rest: String = line.chars().skip(p.col - 1).collect();
+                let plain = ['"', '\''].into_iter().any(|q| {
+                    rest.strip_prefix(q)
+                        .and_then(|r| r.strip_prefix(text))
+                        .is_some_and(|r| r.starts_with(q))
+                        && (q == '\'' || !text.contains('\\'))
+                });
+                if plain {
+                    d.pos = Some(crate::locate::LineCol {
+                        line: p.line,
+                        col: p.col + e.col,
+                    });
+                }
+            }
+        }
+    }
+    err
 }
 
 fn param_table(
