@@ -39,7 +39,7 @@ pub fn run(
     let law = sc.controller.law();
     let mut progress = Progress::new(&format!("{} {law}", sc.name), sc.simulation.t_final, quiet);
     let opts = smc_scenario::run::sim_options(&sc);
-    let outcome = run::simulate(&sc, built.plant, built.controller, &opts, &mut progress)?;
+    let outcome = run::simulate_built(&sc, built, &opts, &mut progress)?;
     let metrics = RunSummary::new(&sc, law, &outcome);
     let data = crate::output::Trajectory::new(law, outcome.record);
     if !outcome.stop.is_completed() {

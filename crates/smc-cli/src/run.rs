@@ -75,6 +75,19 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     out
 }
 
+/// [`smc_scenario::run::simulate_built`] (typed parts for the common shapes, else the boxed
+/// parts of `built`) behind a progress bar.
+pub fn simulate_built(
+    sc: &Scenario,
+    built: smc_scenario::build::Built,
+    opts: &SimOptions,
+    progress: &mut Progress,
+) -> Result<SimOutcome, RunError> {
+    let out = smc_scenario::run::simulate_built(sc, built, opts, &mut |t| progress.update(t));
+    progress.finish();
+    out
+}
+
 /// Time-series figure of several runs: one panel per component.
 pub fn time_figure(
     title: &str,

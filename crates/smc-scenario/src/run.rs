@@ -66,6 +66,69 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
     Ok(out)
 }
 
+/// As [`simulate`] without progress, but recording only the metrics
+/// ([`Simulation::run_metrics_only`]: the outcome's record is empty, its metrics are the same
+/// bit for bit); also returns the "stays below" times of ‖z‖ at `extra_z_eps`. What a sweep
+/// runs.
+pub fn simulate_metrics<P: Plant<f64>, C: Controller<f64>>(
+    sc: &Scenario,
+    plant: P,
+    controller: C,
+    opts: &SimOptions,
+    extra_z_eps: &[f64],
+) -> Result<(SimOutcome, Vec<SettleTime>), RunError> {
+    let mut sim = Simulation::new(plant, controller, opts)?;
+    let dim = sim.ode_dim();
+    let z0 = sc.simulation.initial_state.clone();
+    let mut stepper = sc.integrator.build(dim)?;
+    Ok(sim.run_metrics_only(&mut stepper, &z0, None, extra_z_eps)?)
+}
+
+/// The visitor of [`simulate_built`]: runs the typed parts with [`simulate`].
+pub(crate) struct SimulateVisitor<'a, 'p> {
+    pub(crate) sc: &'a Scenario,
+    pub(crate) opts: &'a SimOptions,
+    pub(crate) progress: &'p mut dyn FnMut(f64),
+}
+
+impl crate::build::typed::PartsVisitor for SimulateVisitor<'_, '_> {
+    type Output = Result<SimOutcome, RunError>;
+    fn visit<P: Plant<f64>, C: Controller<f64>>(self, plant: P, controller: C) -> Self::Output {
+        simulate(self.sc, plant, controller, self.opts, self.progress)
+    }
+}
+
+/// The visitor of the sweep: runs the typed parts with [`simulate_metrics`].
+pub(crate) struct MetricsVisitor<'a> {
+    pub(crate) sc: &'a Scenario,
+    pub(crate) opts: &'a SimOptions,
+    pub(crate) extra_z_eps: &'a [f64],
+}
+
+impl crate::build::typed::PartsVisitor for MetricsVisitor<'_> {
+    type Output = Result<(SimOutcome, Vec<SettleTime>), RunError>;
+    fn visit<P: Plant<f64>, C: Controller<f64>>(self, plant: P, controller: C) -> Self::Output {
+        simulate_metrics(self.sc, plant, controller, self.opts, self.extra_z_eps)
+    }
+}
+
+/// Runs the scenario `sc` whose parts `built` were built from it ([`crate::build::build`]):
+/// through the statically typed parts of [`crate::build::typed`] when the scenario has one of
+/// their shapes (the same results, bit for bit, at the speed of a hand-composed loop), else
+/// with the boxed parts of `built`. `progress` as for [`simulate`].
+pub fn simulate_built(
+    sc: &Scenario,
+    built: crate::build::Built,
+    opts: &SimOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimOutcome, RunError> {
+    let v = SimulateVisitor { sc, opts, progress };
+    match crate::build::typed::with_typed_parts(sc, sc, Default::default(), None, v) {
+        Ok(out) => out,
+        Err(v) => simulate(sc, built.plant, built.controller, opts, v.progress),
+    }
+}
+
 /// One run's `metrics.json`: which scenario, law and integrator, how the run ended, and
 /// [`smc_sim::Metrics`] (serialised with its own keys, flattened into the same object).
 #[derive(Clone, Debug, serde::Serialize)]

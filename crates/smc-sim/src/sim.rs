@@ -7,9 +7,10 @@ use smc_integrate::{IntegrateError, Stepper};
 
 use crate::closed_loop::{first_non_finite, ClosedLoop};
 use crate::error::{Component, ConfigError, Fault};
-use crate::metrics::{Metrics, RunCounters};
+use crate::metrics::{Metrics, RunCounters, SettleTime, SETTLE_EPS};
 use crate::options::{SimOptions, ValidOptions};
 use crate::record::{Record, Sample};
+use crate::stream::MetricsAccumulator;
 
 /// What an observer asks for after seeing a grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,12 +129,68 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
         self.run_inner(stepper, z0, Some(observer))
     }
 
+    /// As [`Simulation::run_with_observer`] (observer optional), but the grid points go into a
+    /// [`MetricsAccumulator`] instead of a [`Record`]: the outcome's metrics are the same, bit
+    /// for bit, its `record` is empty (no row is stored), and the second value holds the
+    /// "stays below" times of ‖z‖ at `extra_z_eps` ([`MetricsAccumulator::new`]). What a sweep
+    /// runs: it needs metrics, not trajectories.
+    pub fn run_metrics_only<St: Stepper>(
+        &mut self,
+        stepper: &mut St,
+        z0: &[f64],
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+        extra_z_eps: &[f64],
+    ) -> Result<(SimOutcome, Vec<SettleTime>), ConfigError> {
+        let q = self.cl.memory_dim();
+        let labels: Vec<_> = (0..q)
+            .map(|i| self.cl.controller().memory_label(i))
+            .collect();
+        let kappa = labels.iter().position(|l| l.name == "kappa_hat");
+        let acc = MetricsAccumulator::new(
+            self.cl.input_dim(),
+            kappa,
+            self.opts.options().reach_eps,
+            &SETTLE_EPS,
+            extra_z_eps,
+        );
+        let (mut out, acc) = self.run_sink(stepper, z0, observer, |_| Ok(acc))?;
+        let (metrics, extra) = acc.finish(out.metrics_counters());
+        out.metrics = metrics;
+        out.record = Record::with_capacity(0, self.cl.state_dim(), self.cl.input_dim(), q, labels);
+        Ok((out, extra))
+    }
+
     fn run_inner<St: Stepper>(
         &mut self,
         stepper: &mut St,
         z0: &[f64],
         observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
     ) -> Result<SimOutcome, ConfigError> {
+        let reach_eps = self.opts.options().reach_eps;
+        let (mut out, record) = self.run_sink(stepper, z0, observer, |sim| {
+            let (n, m, q) = (sim.cl.state_dim(), sim.cl.input_dim(), sim.cl.memory_dim());
+            let labels = (0..q)
+                .map(|i| sim.cl.controller().memory_label(i))
+                .collect();
+            let points = sim.opts.grid_points();
+            Record::try_with_capacity(points, n, m, q, labels)
+                .map_err(|bytes| ConfigError::RecordTooLarge { points, bytes })
+        })?;
+        out.metrics = Metrics::from_record(&record, reach_eps, out.metrics_counters());
+        out.record = record;
+        Ok(out)
+    }
+
+    /// The run, with grid points going to the sink made by `sink` (after the initial state is
+    /// checked). The outcome's `record` is empty and its `metrics` hold only the counters; the
+    /// callers fill both from the sink.
+    fn run_sink<St: Stepper, R: GridSink>(
+        &mut self,
+        stepper: &mut St,
+        z0: &[f64],
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+        sink: impl FnOnce(&Self) -> Result<R, ConfigError>,
+    ) -> Result<(SimOutcome, R), ConfigError> {
         let o = *self.opts.options();
         let n = self.cl.state_dim();
         let q = self.cl.memory_dim();
@@ -146,12 +203,7 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
                 bound: o.divergence_bound,
             });
         }
-        let labels = (0..q)
-            .map(|i| self.cl.controller().memory_label(i))
-            .collect();
-        let points = self.opts.grid_points();
-        let record = Record::try_with_capacity(points, n, self.cl.input_dim(), q, labels)
-            .map_err(|bytes| ConfigError::RecordTooLarge { points, bytes })?;
+        let sink = sink(self)?;
         let st0 = stats_of(stepper);
         let mut run = Run {
             opts: self.opts,
@@ -162,7 +214,7 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             t_prev: o.t0,
             steps: 0,
             controller_evals: 0,
-            record,
+            record: sink,
             observer,
             started: Instant::now(),
         };
@@ -179,15 +231,57 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             rejected_steps: st1.2 - st0.2,
             wall_seconds,
         };
-        let metrics = Metrics::from_record(&run.record, o.reach_eps, counters);
-        Ok(SimOutcome {
+        let empty = Record::with_capacity(0, n, self.cl.input_dim(), q, Vec::new());
+        let out = SimOutcome {
             final_z: run.y[..n].to_vec(),
             final_w: run.y[n..].to_vec(),
             t_reached: run.t,
-            record: run.record,
-            metrics,
+            metrics: Metrics::from_record(&empty, o.reach_eps, counters),
+            record: empty,
             stop,
-        })
+        };
+        Ok((out, run.record))
+    }
+}
+
+impl SimOutcome {
+    /// The run counters held in `metrics`.
+    fn metrics_counters(&self) -> RunCounters {
+        let m = &self.metrics;
+        RunCounters {
+            rhs_evals: m.rhs_evals,
+            controller_evals: m.controller_evals,
+            accepted_steps: m.accepted_steps,
+            rejected_steps: m.rejected_steps,
+            wall_seconds: m.wall_seconds,
+        }
+    }
+}
+
+/// Where a run puts its grid points: a [`Record`] (the trajectory) or a
+/// [`MetricsAccumulator`] (the metrics only).
+trait GridSink {
+    fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]);
+    fn len(&self) -> usize;
+}
+
+impl GridSink for Record {
+    #[inline]
+    fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]) {
+        Record::push(self, t, z, u, s, w);
+    }
+    fn len(&self) -> usize {
+        Record::len(self)
+    }
+}
+
+impl GridSink for MetricsAccumulator {
+    #[inline]
+    fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]) {
+        MetricsAccumulator::push(self, t, z, u, s, w);
+    }
+    fn len(&self) -> usize {
+        MetricsAccumulator::len(self)
     }
 }
 
@@ -208,7 +302,7 @@ fn stats_of<St: Stepper>(st: &St) -> (u64, u64, u64) {
 }
 
 /// Mutable state of one run.
-struct Run<'o> {
+struct Run<'o, R> {
     opts: ValidOptions,
     n: usize,
     /// `[z; w]`, the current accepted state.
@@ -219,7 +313,7 @@ struct Run<'o> {
     t_prev: f64,
     steps: u64,
     controller_evals: u64,
-    record: Record,
+    record: R,
     observer: Option<&'o mut dyn FnMut(&Sample<'_>) -> Flow>,
     started: Instant,
 }
@@ -227,7 +321,7 @@ struct Run<'o> {
 /// How often (in steps) the wall clock is read.
 const WALL_CHECK_EVERY: u64 = 64;
 
-impl Run<'_> {
+impl<R: GridSink> Run<'_, R> {
     /// Slack for "reached this event time": relative 1e-9 of the smallest event spacing plus a
     /// few ulps of t.
     fn tol(&self, spacing: f64) -> f64 {
@@ -359,8 +453,15 @@ impl Run<'_> {
         let n = self.n;
         self.record.push(self.t, &self.y[..n], u, s, &self.y[n..]);
         if let Some(obs) = self.observer.as_mut() {
-            let k = self.record.len() - 1;
-            obs(&self.record.sample(k))
+            let sample = Sample {
+                index: self.record.len() - 1,
+                t: self.t,
+                z: &self.y[..n],
+                u,
+                s,
+                w: &self.y[n..],
+            };
+            obs(&sample)
         } else {
             Flow::Continue
         }

@@ -3,6 +3,7 @@
 //! name the scenario key responsible (exit code 2).
 
 mod assumptions;
+pub mod typed;
 
 pub use assumptions::check_assumptions;
 
@@ -138,6 +139,31 @@ where
     })
 }
 
+/// The paper's Lorenz uncertainty (Section IV-B) with amplitude and input gain scaled by `k`
+/// (`uncertainty.scale`).
+pub(crate) fn lorenz_uncertainty(k: f64) -> lorenz::LorenzUncertaintyParams {
+    let d = lorenz::LorenzUncertaintyParams::default();
+    let g = d.input_gain;
+    lorenz::LorenzUncertaintyParams {
+        scale: k * d.scale,
+        input_gain: [[k * g[0][0], k * g[0][1]], [k * g[1][0], k * g[1][1]]],
+        ..d
+    }
+}
+
+/// The paper's Duffing uncertainty (Section IV-A) with its gains scaled by `k`
+/// (`uncertainty.scale`).
+pub(crate) fn duffing_uncertainty(k: f64) -> duffing::DuffingUncertaintyParams {
+    let d = duffing::DuffingUncertaintyParams::default();
+    duffing::DuffingUncertaintyParams {
+        amplitude: k * d.amplitude,
+        sin_gain: k * d.sin_gain,
+        product_gain: k * d.product_gain,
+        input_gain: k * d.input_gain,
+        ..d
+    }
+}
+
 /// The truth plant of the scenario: `smc_plant`'s model of the named system (or
 /// [`RegularFormModel`] for matrices) plus the chosen uncertainty (eq. 5).
 pub fn build_plant(sc: &Scenario) -> Result<Box<dyn Plant<f64>>, ScenarioError> {
@@ -157,24 +183,11 @@ pub fn build_plant_with(
     let r = match (&sc.plant, k) {
         (PlantSpec::External { .. }, _) => return Err(external(sc)),
         (PlantSpec::Duffing(p), Some(k)) => {
-            let d = duffing::DuffingUncertaintyParams::default();
-            let d = duffing::DuffingUncertaintyParams {
-                amplitude: k * d.amplitude,
-                sin_gain: k * d.sin_gain,
-                product_gain: k * d.product_gain,
-                input_gain: k * d.input_gain,
-                ..d
-            };
+            let d = duffing_uncertainty(k);
             p.model().and_then(|m| compose(m, d.disturbance()?, o))
         }
         (PlantSpec::Lorenz(p), Some(k)) => {
-            let d = lorenz::LorenzUncertaintyParams::default();
-            let g = d.input_gain;
-            let d = lorenz::LorenzUncertaintyParams {
-                scale: k * d.scale,
-                input_gain: [[k * g[0][0], k * g[0][1]], [k * g[1][0], k * g[1][1]]],
-                ..d
-            };
+            let d = lorenz_uncertainty(k);
             p.model().and_then(|m| compose(m, d.disturbance()?, o))
         }
         (PlantSpec::Chen(p), Some(k)) => {
@@ -390,6 +403,12 @@ pub fn build_smc_on(
 ) -> Result<DynSmc, ScenarioError> {
     let surface = build_surface(sc)?;
     let law = build_law(sc)?;
+    let options = controller_options(sc);
+    DynSmc::with_options(surface, model, law, options).map_err(|e| control_err(sc, e))
+}
+
+/// The controller options of the scenario: the actuator's saturation and anti-windup.
+pub fn controller_options(sc: &Scenario) -> ControllerOptions {
     let mut options = ControllerOptions::default();
     if let Some(a) = &sc.actuator {
         options.saturation = Some(Saturation {
@@ -402,7 +421,7 @@ pub fn build_smc_on(
             freeze_adaptation: a.freeze_adaptation,
         });
     }
-    DynSmc::with_options(surface, model, law, options).map_err(|e| control_err(sc, e))
+    options
 }
 
 /// A comparison-law construction error at the most precise key, from the error's structured

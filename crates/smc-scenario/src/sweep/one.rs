@@ -58,6 +58,42 @@ pub fn build_parts(nominal: &Scenario, truth: &Scenario, d: &Draw) -> Result<Par
     Ok((plant, controller))
 }
 
+/// Simulates one draw: through the statically typed parts ([`build::typed`]) when the
+/// scenario has one of their shapes and both the nominal and the truth scenario build, else
+/// with the boxed parts of [`build_parts`]. `Err` is a build error (the row's reason).
+/// Only the metrics are recorded ([`run::simulate_metrics`]), with the "stays below" time of
+/// ‖z‖ at `success_norm`.
+fn simulate_draw(
+    nominal: &Scenario,
+    truth: &Scenario,
+    d: &Draw,
+    opts: &smc_sim::SimOptions,
+    success_norm: f64,
+) -> Result<Result<(smc_sim::SimOutcome, Option<f64>), run::RunError>, String> {
+    let options = build::PlantOptions {
+        frequency_scale: d.frequency_scale,
+    };
+    let noise = (d.noise_std > 0.0).then(|| build::typed::Noise {
+        std: d.noise_std,
+        seed: d.noise_seed,
+        slot: noise_slot(nominal),
+    });
+    // The boxed path also builds the nominal plant (and discards it): keep its check.
+    if build::build_plant(nominal).is_ok() {
+        let v = run::MetricsVisitor {
+            sc: truth,
+            opts,
+            extra_z_eps: &[success_norm],
+        };
+        if let Ok(out) = build::typed::with_typed_parts(nominal, truth, options, noise, v) {
+            return Ok(out.map(|(o, e)| (o, e[0].time)));
+        }
+    }
+    let (plant, controller) = build_parts(nominal, truth, d)?;
+    let out = run::simulate_metrics(truth, plant, controller, opts, &[success_norm]);
+    Ok(out.map(|(o, e)| (o, e[0].time)))
+}
+
 /// Runs index `index` of the sweep with master seed `master`. Never fails: a run that cannot
 /// be built or that stops on a fault is a row with `success = false` and its reason.
 pub fn run_one(sc: &Scenario, spec: &SweepSpec, cols: &Columns, master: u64, index: u64) -> RunRow {
@@ -71,23 +107,19 @@ pub fn run_one(sc: &Scenario, spec: &SweepSpec, cols: &Columns, master: u64, ind
         metrics: vec![None; cols.metrics.len()],
         reason: String::new(),
     };
-    let (plant, controller) = match build_parts(&nominal, &truth, &d) {
-        Ok(p) => p,
+    let opts = run::sim_options(&truth);
+    let (out, conv) = match simulate_draw(&nominal, &truth, &d, &opts, spec.success_norm) {
+        Ok(Ok(o)) => o,
+        Ok(Err(e)) => {
+            row.reason = format!("setup: {}", crate::error_chain(&e));
+            return row;
+        }
         Err(e) => {
             row.reason = e;
             return row;
         }
     };
-    let opts = run::sim_options(&truth);
-    let out = match run::simulate(&truth, plant, controller, &opts, &mut |_| {}) {
-        Ok(o) => o,
-        Err(e) => {
-            row.reason = format!("setup: {}", crate::error_chain(&e));
-            return row;
-        }
-    };
     let m = &out.metrics;
-    let conv = smc_sim::metrics::convergence_time(&out.record, spec.success_norm);
     let completed = out.stop.is_completed();
     let max_u = m.max_abs_u.iter().copied().fold(0.0, f64::max);
     let tv: f64 = m.total_variation_u.iter().sum();
