@@ -2,7 +2,7 @@
 //!
 //! The application behind the `smc` binary: commands, staged output directories, CSV/JSON
 //! writers, figures, progress bars, the sweep journal (resume, merge) and the report of
-//! `smc paper`. Everything about scenario files themselves (schema, validation, building,
+//! `smc paper`, the journal and report of `smc tune`. Everything about scenario files themselves (schema, validation, building,
 //! design analysis, the sweep engine) is the library crate `smc-scenario`.
 #![forbid(unsafe_code)]
 
@@ -12,3 +12,4 @@ pub mod paper;
 pub mod plot;
 pub mod run;
 pub mod sweep;
+pub mod tune;

@@ -1,4 +1,4 @@
-//! The `smc` command: `smc run`, `smc check`, `smc paper`.
+//! The `smc` command: `smc run`, `smc check`, `smc sweep`, `smc merge`, `smc tune`, `smc paper`.
 //!
 //! Exit codes: 0 success; 1 a design condition failed (`check`) or a run failed (fault,
 //! I/O); 2 bad input (unreadable or invalid scenario, bad command line such as `smc sweep
@@ -9,7 +9,6 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use smc_cli::commands;
-use smc_scenario::ScenarioError;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -92,6 +91,34 @@ enum Command {
         #[arg(long)]
         no_figures: bool,
     },
+    /// Tune the law's gains (and optionally the surface) over the [sweep] draws, with
+    /// Assumptions 1–3, Theorem 1 and the law's gain conditions as hard constraints; writes
+    /// tuned.toml, history.csv, report.md and convergence.{svg,png} into DIR (docs/tuning.md).
+    Tune {
+        /// The scenario file (with [tune] and optionally [sweep] tables).
+        scenario: PathBuf,
+        /// Output directory (history.csv is the journal that --resume replays).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Continue the tuning run journaled in DIR.
+        #[arg(long)]
+        resume: bool,
+        /// Threads for the draws (default: all cores; the result does not depend on it).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        threads: usize,
+        /// Override tune.max_evaluations.
+        #[arg(long, value_name = "N")]
+        max_evaluations: Option<u64>,
+        /// Override tune.max_wall_seconds.
+        #[arg(long, value_name = "SECONDS")]
+        max_wall_seconds: Option<f64>,
+        /// No progress bar and no summary on stderr.
+        #[arg(long)]
+        quiet: bool,
+        /// Skip the figure.
+        #[arg(long)]
+        no_figures: bool,
+    },
     /// Reproduce the paper's Section IV (figures 1–17, metrics table, report.md) into DIR.
     Paper {
         /// Output directory (written atomically).
@@ -160,6 +187,27 @@ fn main() -> ExitCode {
             quiet,
             no_figures,
         } => smc_cli::sweep::cli::merge_dirs(&dirs, &out, quiet, !no_figures),
+        Command::Tune {
+            scenario,
+            out,
+            resume,
+            threads,
+            max_evaluations,
+            max_wall_seconds,
+            quiet,
+            no_figures,
+        } => smc_cli::tune::tune(
+            &scenario,
+            &out,
+            &smc_cli::tune::TuneCliOptions {
+                threads,
+                resume,
+                quiet,
+                figures: !no_figures,
+                max_evaluations,
+                max_wall_seconds,
+            },
+        ),
         Command::Paper {
             out,
             quiet,
@@ -170,9 +218,15 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            if let Some(se) = e.downcast_ref::<ScenarioError>() {
+            if let Some(se) = smc_cli::tune::scenario_error(&e) {
                 eprintln!("error: {se}");
                 return ExitCode::from(2);
+            }
+            if let Some(te) = e.downcast_ref::<smc_cli::tune::TuneCliError>() {
+                if te.is_usage() {
+                    eprintln!("error: {te}");
+                    return ExitCode::from(2);
+                }
             }
             if let Some(se) = e.downcast_ref::<smc_cli::sweep::SweepError>() {
                 if se.is_usage() {

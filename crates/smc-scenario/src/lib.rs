@@ -14,6 +14,7 @@
 //! | [`design`] | the design analysis of `smc check` as a value ([`design::DesignReport`]) |
 //! | [`run`] | simulator options and one simulation with the scenario's integrator |
 //! | [`sweep`] | the Monte Carlo engine: seeded draws, `run_one`, summary statistics |
+//! | [`tune`] | gain design over Monte Carlo draws with the theorems as hard constraints |
 //!
 //! Module dependencies point one way: `spec ← validate ← build ← {design, sweep}`.
 //!
@@ -34,6 +35,7 @@ pub mod raw;
 pub mod run;
 pub mod spec;
 pub mod sweep;
+pub mod tune;
 mod validate;
 
 #[cfg(test)]

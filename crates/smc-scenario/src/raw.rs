@@ -34,6 +34,9 @@ pub struct RawScenario {
     pub simulation: RawSimulation,
     /// `[sweep]`: what `smc sweep` randomizes (ignored by `smc run`).
     pub sweep: Option<RawSweep>,
+    /// `[tune]`: what `smc tune` optimises (ignored by `smc run` and `smc sweep`; checked by
+    /// `crate::tune::TuneSpec::from_scenario`).
+    pub tune: Option<toml::Value>,
 }
 
 /// `[plant]`, tagged by `system`.
