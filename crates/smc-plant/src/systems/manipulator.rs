@@ -163,7 +163,8 @@ impl ManipulatorParams {
         );
         let me = m2 + mp;
         let lce = (m2 * lc2 + mp * l2) / me;
-        let ie = i2 + m2 * (lc2 - lce).powi(2) + mp * (l2 - lce).powi(2);
+        let (e2, ep) = (lc2 - lce, l2 - lce);
+        let ie = i2 + m2 * e2 * e2 + mp * ep * ep;
         (me, lce, ie)
     }
 
