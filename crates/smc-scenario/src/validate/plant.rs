@@ -230,6 +230,21 @@ pub(super) fn uncertainty(
                             "a plant given by matrices or supplied by the caller has no built-in uncertainty (use \"none\")",
                         ));
                     }
+                    if matches!(plant, PlantSpec::Manipulator(_)) && scale < 0.0 {
+                        return Err(v.src.invalid(
+                            "uncertainty.scale",
+                            format!("must be >= 0 for the manipulator (it scales a payload mass and friction coefficients), got {scale}"),
+                        ));
+                    }
+                    if let PlantSpec::Quadrotor(_) = plant {
+                        let eps = quadrotor::QuadrotorUncertaintyParams::default().inertia_error;
+                        if eps.iter().any(|e| !(1.0 + scale * e > 0.0)) {
+                            return Err(v.src.invalid(
+                                "uncertainty.scale",
+                                format!("the truth inertia J (1 + scale·{eps:?}) must stay positive, got scale = {scale}"),
+                            ));
+                        }
+                    }
                     UncertaintySpec::Paper { scale }
                 }
                 _ => {
