@@ -10,7 +10,7 @@
 
 use core::ops::Range;
 
-use smc_core::{sgn, sig_half, Real, StateLabel};
+use smc_core::{sgn, sig_half, FilippovStructure, Real, SignSet, StateLabel};
 
 use crate::error::{check_dim, non_negative, positive, to_real, ControlError};
 use crate::law::{indexed, LawContext, ReachingLaw};
@@ -290,6 +290,14 @@ impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
     }
     fn integral_offset(&self) -> Option<usize> {
         Some(0)
+    }
+    /// `v̇_i = −k2 sgn(s_i)`: Filippov set `−k2 [−1, 1]^m` at `s = 0`.
+    fn filippov(&self) -> Option<FilippovStructure> {
+        Some(FilippovStructure {
+            integral_offset: 0,
+            rate_bound: self.gains.k2,
+            set: SignSet::Box,
+        })
     }
 }
 

@@ -3,8 +3,8 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{DefaultAllocator, Dim, DimDiff, DimMin, DimSub, OMatrix, OVector, U1};
 use smc_core::{
-    ControlOutput, Controller, ControllerFault, ModelDims, NominalModel, Real, SlidingSurface,
-    StateLabel,
+    ControlOutput, Controller, ControllerFault, FilippovStructure, ModelDims, NominalModel, Real,
+    SlidingSurface, StateLabel,
 };
 
 use crate::error::{positive, ControlError};
@@ -662,6 +662,19 @@ where
     fn memory_label(&self, i: usize) -> StateLabel {
         self.law.memory_label(i)
     }
+    fn filippov(&self) -> Option<FilippovStructure> {
+        self.law.filippov()
+    }
+    fn compute_on_surface(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
+        self.compute_on_surface_into(t, z, w, out.u, out.s, out.dw);
+    }
+    fn surface_rate(&mut self, z: &[T], zdot: &[T], sdot: &mut [T]) -> bool {
+        let m = self.r.len();
+        // `r` is scratch here: it receives s(z), which the caller does not need
+        self.surface
+            .value_and_rate(z, zdot, &mut self.r.as_mut_slice()[..m], &mut sdot[..m]);
+        true
+    }
 }
 
 impl<T, S, Nm, R, N, M> SlidingModeController<T, S, Nm, R, N, M>
@@ -689,6 +702,69 @@ where
                 self.surface.value(z, s);
                 u.fill(T::lit(f64::NAN));
                 dw.fill(T::zero());
+            }
+        }
+    }
+
+    /// [`Controller::compute_on_surface`]: eq. (26) with the law evaluated at `s = 0` exactly
+    /// (its continuous terms at their limits, the set-valued integral rate 0), `s` the surface's
+    /// actual value. Saturation clips `u` and freezes the adaptive gains as in
+    /// [`Controller::compute`]; the anti-windup rule is not applied (on the sliding motion the
+    /// integral rate is the caller's equivalent value). Off the hot path (`#[cold]`): only the
+    /// event-located sliding integration of `smc-sim` calls it.
+    #[cold]
+    #[inline(never)]
+    fn compute_on_surface_into(
+        &mut self,
+        t: T,
+        z: &[T],
+        w: &[T],
+        u: &mut [T],
+        s: &mut [T],
+        dw: &mut [T],
+    ) {
+        if self.varying.is_some() {
+            if let Err(f) = self.update_input_gain(t, z) {
+                self.fault = Some(f);
+                self.surface.value(z, s);
+                u.fill(T::lit(f64::NAN));
+                dw.fill(T::zero());
+                return;
+            }
+            self.fault = None;
+        }
+        let m = self.r.len();
+        self.model.drift(t, z, self.a.as_mut_slice());
+        let sdot = &mut self.sdot.as_mut_slice()[..m];
+        self.surface
+            .value_and_rate(z, self.a.as_slice(), &mut s[..m], sdot);
+        // the law at s = 0 (`p` is scratch)
+        let zero = &mut self.p.as_mut_slice()[..m];
+        zero.fill(T::zero());
+        let r = &mut self.r.as_mut_slice()[..m];
+        self.law.eval(&self.ctx, zero, w, r, dw);
+        for (i, ui) in u[..m].iter_mut().enumerate() {
+            let mut acc = T::zero();
+            for j in 0..m {
+                acc += self.qb_inv[(i, j)] * (sdot[j] + r[j]);
+            }
+            *ui = -acc;
+        }
+        if let Some((u_max, sat)) = self.saturation {
+            let mut any = false;
+            for ui in u[..m].iter_mut() {
+                if *ui > u_max {
+                    *ui = u_max;
+                    any = true;
+                } else if *ui < -u_max {
+                    *ui = -u_max;
+                    any = true;
+                }
+            }
+            if any && sat.freeze_adaptation {
+                for k in self.law.adaptation_range() {
+                    dw[k] = T::zero();
+                }
             }
         }
     }

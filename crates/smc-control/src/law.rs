@@ -1,7 +1,7 @@
 //! The reaching-law interface: the swappable part of `u = −(QB*)⁻¹ [ṡ_drift + r(s, w)]`.
 
 use core::ops::Range;
-use smc_core::{Real, StateLabel};
+use smc_core::{FilippovStructure, Real, StateLabel};
 
 /// What a reaching law may know about the controller it is bound into.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +47,13 @@ pub trait ReachingLaw<T: Real> {
     fn adaptation_range(&self) -> Range<usize> {
         0..0
     }
+    /// The Filippov structure of the law at `s = 0` ([`smc_core::Controller::filippov`]):
+    /// `Some` only for laws whose sole discontinuity is a super-twisting integral rate
+    /// `σ̇ = −k2 v(s)`, evaluated by [`ReachingLaw::eval`] as `σ̇ = 0` at `s = 0` exactly, with
+    /// every other output continuous in `s`. Default `None`.
+    fn filippov(&self) -> Option<FilippovStructure> {
+        None
+    }
 }
 
 /// Forwarding impl so that a scenario file can pick a law at run time (`Box<dyn ReachingLaw>`).
@@ -78,6 +85,9 @@ impl<T: Real, L: ReachingLaw<T> + ?Sized> ReachingLaw<T> for std::boxed::Box<L> 
     }
     fn adaptation_range(&self) -> Range<usize> {
         (**self).adaptation_range()
+    }
+    fn filippov(&self) -> Option<FilippovStructure> {
+        (**self).filippov()
     }
 }
 

@@ -3,7 +3,7 @@
 
 use core::ops::Range;
 
-use smc_core::{Real, StateLabel};
+use smc_core::{FilippovStructure, Real, SignSet, StateLabel};
 
 use crate::error::{check_dim, non_negative, positive, to_real, ControlError};
 use crate::law::{indexed, scalar, LawContext, ReachingLaw};
@@ -344,6 +344,15 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
     fn adaptation_range(&self) -> Range<usize> {
         self.m..self.m + 1
     }
+    /// σ of eq. (27): `σ̇ = −k2 s/‖s‖`, Filippov set `−k2 B̄` (closed unit ball) at `s = 0`;
+    /// the other terms of eq. (26) and (28) are continuous in `s` (0 at `s = 0`).
+    fn filippov(&self) -> Option<FilippovStructure> {
+        Some(FilippovStructure {
+            integral_offset: 0,
+            rate_bound: self.gains.k2,
+            set: SignSet::Ball,
+        })
+    }
 }
 
 /// Gains of the multivariable (unit-vector) super-twisting law: `k1, k2, k3 > 0`.
@@ -414,5 +423,13 @@ impl<T: Real> ReachingLaw<T> for UnitVectorSta<T> {
     }
     fn integral_offset(&self) -> Option<usize> {
         Some(0)
+    }
+    /// `σ̇ = −k2 s/‖s‖`: Filippov set `−k2 B̄` at `s = 0`.
+    fn filippov(&self) -> Option<FilippovStructure> {
+        Some(FilippovStructure {
+            integral_offset: 0,
+            rate_bound: self.k2.to_f64(),
+            set: SignSet::Ball,
+        })
     }
 }

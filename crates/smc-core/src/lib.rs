@@ -304,6 +304,63 @@ pub trait Controller<T: Real> {
     fn fault(&self) -> Option<ControllerFault> {
         None
     }
+    /// The set-valued part of the law at its discontinuity set `s = 0` (the Filippov structure
+    /// that `smc-sim`'s event-located integration through the sliding mode needs), or `None`
+    /// (default) when the law has none of the supported kind. See [`FilippovStructure`].
+    fn filippov(&self) -> Option<FilippovStructure> {
+        None
+    }
+    /// Evaluates the law **on the surface**: as [`Controller::compute`], but with the law's
+    /// terms at `s = 0` exactly — the continuous terms at their limit values (`‖s‖^(-1/2) s → 0`,
+    /// `‖s‖^(1/2) → 0`), the set-valued integral rate of [`Controller::filippov`] written as 0
+    /// (the caller supplies its equivalent value). `out.s` receives the surface's actual value
+    /// `s(z)`. Used on the sliding motion only. Default: [`Controller::compute`] (laws without
+    /// [`Controller::filippov`]).
+    fn compute_on_surface(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
+        self.compute(t, z, w, out)
+    }
+    /// The rate of the sliding variable along a given `ż`: `ṡ = (∂s/∂z)(z) ż` into `sdot`
+    /// (length m); returns `false` (default) when the controller cannot provide it.
+    fn surface_rate(&mut self, _z: &[T], _zdot: &[T], _sdot: &mut [T]) -> bool {
+        false
+    }
+}
+
+/// The convex set `U` of the set-valued sign at `s = 0` (see [`FilippovStructure`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SignSet {
+    /// The closed Euclidean unit ball: the Filippov set of the unit vector `s/‖s‖` (eq. 27).
+    Ball,
+    /// The box `[−1, 1]^m`: the Filippov set of the component-wise `sgn(s_i)`.
+    Box,
+}
+
+impl SignSet {
+    /// The gauge of `v` for this set: `‖v‖₂` (ball) or `max_i |v_i|` (box); `v ∈ U` iff the
+    /// gauge is `≤ 1`.
+    pub fn gauge(&self, v: &[f64]) -> f64 {
+        match self {
+            SignSet::Ball => norm(v),
+            SignSet::Box => v.iter().fold(0.0f64, |a, x| a.max(x.abs())),
+        }
+    }
+}
+
+/// The Filippov structure of a super-twisting-type law at its discontinuity set `s = 0`: the
+/// integral state `σ` (m components of the memory, from `integral_offset`) has the rate
+/// `σ̇ = −k2 v(s)` with `v` discontinuous at `s = 0` only (`s/‖s‖`, eq. 27, or `sgn(s_i)`),
+/// whose Filippov set there is `−k2 U`; every other term of `u` and `ẇ` is continuous in `s`.
+/// On the sliding set the equivalent value `v_eq ∈ U` keeps `ṡ = 0`; it exists iff the rate
+/// `σ̇_eq` that keeps `ṡ = 0` satisfies `gauge(σ̇_eq) ≤ k2` (docs/theory.md, "Integration
+/// through the sliding mode").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilippovStructure {
+    /// Offset of σ in the memory `w`.
+    pub integral_offset: usize,
+    /// `k2 > 0`, the magnitude of the set-valued rate.
+    pub rate_bound: f64,
+    /// The set `U`.
+    pub set: SignSet,
 }
 
 /// Boxed trait objects forward to their contents, so a scenario file can choose parts at run time
@@ -446,6 +503,15 @@ mod boxed {
         }
         fn fault(&self) -> Option<ControllerFault> {
             (**self).fault()
+        }
+        fn filippov(&self) -> Option<FilippovStructure> {
+            (**self).filippov()
+        }
+        fn compute_on_surface(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
+            (**self).compute_on_surface(t, z, w, out)
+        }
+        fn surface_rate(&mut self, z: &[T], zdot: &[T], sdot: &mut [T]) -> bool {
+            (**self).surface_rate(z, zdot, sdot)
         }
     }
 }

@@ -45,6 +45,14 @@ pub(crate) const E5: f64 = -17253.0 / 339200.0;
 pub(crate) const E6: f64 = 22.0 / 525.0;
 pub(crate) const E7: f64 = -1.0 / 40.0;
 
+// Dense-output coefficients of DOPRI5's continuous extension (HNW I, II.6, `CONTD5`).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
 /// Step-size controller constants (Hairer–Nørsett–Wanner, DOPRI5).
 const SAFETY: f64 = 0.9;
 /// Largest shrink per attempt (h_new ≥ FAC_MIN · h).
@@ -197,6 +205,11 @@ pub struct DormandPrince {
     h_next: f64,
     err_old: f64,
     stats: Stats,
+    /// Dense output ([`DormandPrince::with_dense_output`]): the state at the start of the last
+    /// accepted step (empty while disabled), that step's start time and size.
+    dense_y0: Vec<f64>,
+    dense_t0: f64,
+    dense_h: f64,
 }
 
 impl DormandPrince {
@@ -224,7 +237,59 @@ impl DormandPrince {
             h_next: opts.h_init,
             err_old: 1e-4,
             stats: Stats::default(),
+            dense_y0: Vec::new(),
+            dense_t0: f64::NAN,
+            dense_h: 0.0,
         })
+    }
+
+    /// Enables (or disables) dense output: each accepted step then keeps a copy of its start
+    /// state, so that [`DormandPrince::dense`] can evaluate the solution anywhere inside the
+    /// last accepted step (one copy of `y` per step; nothing else changes: the steps and the
+    /// solution are bit-identical with and without it).
+    pub fn with_dense_output(mut self, on: bool) -> Self {
+        self.dense_y0 = if on { vec![0.0; self.dim] } else { Vec::new() };
+        self.dense_t0 = f64::NAN;
+        self.dense_h = 0.0;
+        self
+    }
+
+    /// The last accepted step `(t0, h)` covered by [`DormandPrince::dense`], or `None` when dense
+    /// output is off or no step was accepted since it was enabled (or since
+    /// [`DormandPrince::reset`]).
+    pub fn dense_step(&self) -> Option<(f64, f64)> {
+        (!self.dense_y0.is_empty() && self.dense_h > 0.0).then_some((self.dense_t0, self.dense_h))
+    }
+
+    /// The continuous extension of the last accepted step at `t0 + θh`, `θ ∈ [0, 1]`, into `out`:
+    /// the fourth-order interpolant of Dormand & Prince (Hairer–Nørsett–Wanner I, II.6, the
+    /// `CONTD5` of DOPRI5; the same polynomial as SciPy's `RK45` dense output), exact at both
+    /// ends (`θ = 0`: the start state; `θ = 1`: the accepted state). Uses the stages of that
+    /// step, so it is valid only until the next `step` call. Returns `false` (and leaves `out`
+    /// alone) when [`DormandPrince::dense_step`] is `None` or `out.len()` differs from the
+    /// dimension.
+    pub fn dense(&self, theta: f64, out: &mut [f64]) -> bool {
+        if self.dense_step().is_none() || out.len() != self.dim {
+            return false;
+        }
+        let h = self.dense_h;
+        let th = theta;
+        let th1 = 1.0 - th;
+        for i in 0..self.dim {
+            let y0 = self.dense_y0[i];
+            let ydiff = self.ynew[i] - y0;
+            let bspl = h * self.k1[i] - ydiff;
+            let r4 = ydiff - h * self.k7[i] - bspl;
+            let r5 = h
+                * (D1 * self.k1[i]
+                    + D3 * self.k3[i]
+                    + D4 * self.k4[i]
+                    + D5 * self.k5[i]
+                    + D6 * self.k6[i]
+                    + D7 * self.k7[i]);
+            out[i] = y0 + th * (ydiff + th1 * (bspl + th * (r4 + th1 * r5)));
+        }
+        true
     }
 
     /// Enables (or disables) reuse of the FSAL stage across `step` calls. It is used only if the
@@ -280,6 +345,7 @@ impl DormandPrince {
         self.h_next = self.opts.h_init;
         self.err_old = 1e-4;
         self.fsal_valid = false;
+        self.dense_h = 0.0;
     }
 
     /// The weight `1 / (atol + rtol · max(|a|, |b|))` of the error norm.
@@ -414,7 +480,12 @@ impl DormandPrince {
     }
 
     /// Commits `ynew` as the state at `t_new`.
-    fn accept(&mut self, t_new: f64, y: &mut [f64]) {
+    fn accept(&mut self, t0: f64, h: f64, t_new: f64, y: &mut [f64]) {
+        if !self.dense_y0.is_empty() {
+            self.dense_y0.copy_from_slice(y);
+            self.dense_t0 = t0;
+            self.dense_h = h;
+        }
         y.copy_from_slice(&self.ynew);
         self.stats.accepted += 1;
         if self.fsal_reuse {
@@ -446,7 +517,7 @@ impl DormandPrince {
                 source_kind: NonFiniteSource::State,
             });
         }
-        self.accept(t + h, y);
+        self.accept(t, h, t + h, y);
         Ok(err)
     }
 }
@@ -520,7 +591,7 @@ impl Stepper for DormandPrince {
                 }
                 self.h_next = h_new.min(self.opts.h_max);
                 self.err_old = err.max(1e-4);
-                self.accept(t_new, y);
+                self.accept(t, hh, t_new, y);
                 return Ok(t_new);
             }
             self.stats.rejected += 1;

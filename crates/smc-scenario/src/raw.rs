@@ -313,6 +313,12 @@ pub enum RawIntegrator {
         h_max: Option<f64>,
         /// Step budget (default 10_000_000).
         max_steps: Option<u64>,
+        /// "none" (default) or "filippov": event-located integration through the sliding mode.
+        sliding: Option<String>,
+        /// τ_entry of the sliding entry threshold ρ ≤ k2 τ_entry (default 1e-3 s).
+        entry_time: Option<f64>,
+        /// Hysteresis η of the sliding entry (default 1e-2).
+        entry_margin: Option<f64>,
     },
 }
 

@@ -61,6 +61,11 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         progress(s.t);
         Flow::Continue
     };
+    if let (Some(fo), smc_integrate::StepperConfig::Dopri5(dpo)) = (&sc.sliding, &sc.integrator) {
+        // integrator.sliding = "filippov": event-located Dormand–Prince through the sliding mode
+        let mut dp = smc_integrate::DormandPrince::new(*dpo, dim)?.with_dense_output(true);
+        return Ok(sim.run_filippov(&mut dp, &z0, fo, Some(&mut obs))?);
+    }
     let mut stepper = sc.integrator.build(dim)?;
     let out = sim.run_with_observer(&mut stepper, &z0, &mut obs)?;
     Ok(out)

@@ -515,6 +515,9 @@ pub struct Scenario {
     pub simulation: SimulationSpec,
     /// `[sweep]`: what `smc sweep` randomizes (None: nothing).
     pub sweep: Option<SweepSpec>,
+    /// `integrator.sliding = "filippov"`: event-located Dormand–Prince through the sliding
+    /// mode with these options (None: the plain integrator).
+    pub sliding: Option<smc_sim::FilippovOptions>,
     /// The text it came from.
     pub source: Source,
 }

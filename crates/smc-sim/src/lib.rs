@@ -46,6 +46,7 @@ mod record;
 #[cfg(feature = "serde")]
 mod serde_num;
 mod sim;
+pub mod sliding;
 
 pub use closed_loop::{ClosedLoop, ControlFaultMark, HeldPlant};
 pub use error::{Component, ConfigError, Fault};
@@ -53,6 +54,7 @@ pub use metrics::{Metrics, RunCounters};
 pub use options::{Mode, SimOptions, ValidOptions};
 pub use record::{Record, Sample};
 pub use sim::{simulate, Flow, SimOutcome, Simulation, StopReason};
+pub use sliding::{EventKind, FilippovOptions, SlidingEvent, SlidingSummary};
 
 /// Re-export of the integrator crate, so users of the simulator can name steppers without a
 /// second dependency.

@@ -21,6 +21,7 @@
 use smc_core::norm;
 
 use crate::record::Record;
+use crate::sliding::SlidingSummary;
 
 /// The thresholds ε of [`Metrics::reaching_times`] and [`Metrics::convergence`] (issue 5:
 /// ε = 1e-2, 1e-3).
@@ -146,6 +147,14 @@ pub struct Metrics {
     pub controller_evals: u64,
     /// Rejected integrator steps (adaptive steppers).
     pub rejected_steps: u64,
+    /// The located events (crossings of s = 0, entering and leaving the sliding motion) and
+    /// their summary: `Some` only for an event-located run
+    /// ([`crate::Simulation::run_filippov`]); absent from `metrics.json` otherwise.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub sliding: Option<SlidingSummary>,
 }
 
 /// Counters of a run that do not come from the record.
@@ -257,6 +266,9 @@ impl Metrics {
             accepted_steps: counters.accepted_steps,
             rejected_steps: counters.rejected_steps,
             wall_seconds: counters.wall_seconds,
+            sliding: record
+                .events()
+                .map(|ev| SlidingSummary::new(ev, times.last().copied().unwrap_or(t0))),
         }
     }
 }

@@ -2,6 +2,8 @@
 
 use smc_core::StateLabel;
 
+use crate::sliding::SlidingEvent;
+
 /// The trajectory sampled on the output grid: times, plant state z (n), input u (m), sliding
 /// variable s (m) and controller memory w (q), stored row by row (one row per grid point) in
 /// flat buffers preallocated for the whole grid, so recording never allocates during a run.
@@ -20,6 +22,9 @@ pub struct Record {
     u: Vec<f64>,
     s: Vec<f64>,
     w: Vec<f64>,
+    /// Events of an event-located run ([`crate::Simulation::run_filippov`]); `None` for the
+    /// other runs, which locate no events.
+    events: Option<Vec<SlidingEvent>>,
 }
 
 /// One row of a [`Record`] (also what an observer receives).
@@ -59,6 +64,7 @@ impl Record {
             u: Vec::with_capacity(points * m),
             s: Vec::with_capacity(points * m),
             w: Vec::with_capacity(points * q),
+            events: None,
         }
     }
 
@@ -98,6 +104,25 @@ impl Record {
         self.u.extend_from_slice(u);
         self.s.extend_from_slice(s);
         self.w.extend_from_slice(w);
+    }
+
+    /// Starts the event list (empty): done by [`crate::Simulation::run_filippov`], whose record
+    /// then lists every located event ([`Record::events`]) even when there is none.
+    pub fn track_events(&mut self) {
+        if self.events.is_none() {
+            self.events = Some(Vec::new());
+        }
+    }
+
+    /// Appends an event (starting the list if needed). Events are pushed in time order.
+    pub fn push_event(&mut self, event: SlidingEvent) {
+        self.events.get_or_insert_with(Vec::new).push(event);
+    }
+
+    /// The located events (crossings of s = 0, entering and leaving the sliding motion), in
+    /// time order; `None` for a run that does not locate events.
+    pub fn events(&self) -> Option<&[SlidingEvent]> {
+        self.events.as_deref()
     }
 
     /// Number of rows.

@@ -3,13 +3,17 @@
 use std::time::Instant;
 
 use smc_core::{norm, Controller, Plant};
-use smc_integrate::{IntegrateError, Stepper};
+use smc_integrate::{DormandPrince, IntegrateError, Stepper};
 
 use crate::closed_loop::{first_non_finite, ClosedLoop};
 use crate::error::{Component, ConfigError, Fault};
 use crate::metrics::{Metrics, RunCounters};
 use crate::options::{SimOptions, ValidOptions};
 use crate::record::{Record, Sample};
+use crate::sliding::{
+    bisect, dense, too_many_events, EventKind, Filippov, FilippovOptions, SlidingEvent,
+    SlidingSystem,
+};
 
 /// What an observer asks for after seeing a grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,11 +132,60 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
         self.run_inner(stepper, z0, Some(observer))
     }
 
+    /// Runs from `z0` in continuous mode **through the sliding mode**: Dormand–Prince with
+    /// event location of the crossings of `s = 0`, the entry into and the departure from the
+    /// sliding motion, which is integrated as its Filippov (equivalent-control) dynamics
+    /// ([`crate::sliding`]; docs/theory.md, "Integration through the sliding mode"). The events
+    /// are in [`Record::events`] and [`Metrics::sliding`]. Needs continuous mode and a
+    /// controller with [`Controller::filippov`] and [`Controller::surface_rate`] (else an
+    /// [`ConfigError::InvalidOption`] named `"sliding"`). `dp` gets dense output switched on.
+    /// [`Metrics::rhs_evals`] counts every plant evaluation (stepper stages, residuals, the
+    /// equivalent-σ solves).
+    pub fn run_filippov(
+        &mut self,
+        dp: &mut DormandPrince,
+        z0: &[f64],
+        fo: &FilippovOptions,
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+    ) -> Result<SimOutcome, ConfigError> {
+        fo.validate()?;
+        if self.opts.sampling().is_some() {
+            return Err(ConfigError::InvalidOption {
+                name: "sliding",
+                value: f64::NAN,
+                requirement: "event-located sliding needs continuous mode",
+            });
+        }
+        let mut fil = Filippov::new(&mut self.cl)?;
+        if dp.dense_step().is_none() {
+            *dp = dp.clone().with_dense_output(true);
+        }
+        let fo = *fo;
+        self.run_driver(dp, z0, observer, &mut |run, cl, dp| {
+            run.record.track_events();
+            run.filippov(cl, dp, &mut fil, &fo)
+        })
+    }
+
     fn run_inner<St: Stepper>(
         &mut self,
         stepper: &mut St,
         z0: &[f64],
         observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+    ) -> Result<SimOutcome, ConfigError> {
+        let sampling = self.opts.sampling();
+        self.run_driver(stepper, z0, observer, &mut |run, cl, st| match sampling {
+            None => run.continuous(cl, st),
+            Some((ts, substeps)) => run.sampled(cl, st, ts, substeps),
+        })
+    }
+
+    fn run_driver<St: Stepper>(
+        &mut self,
+        stepper: &mut St,
+        z0: &[f64],
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+        drive: &mut dyn FnMut(&mut Run<'_>, &mut ClosedLoop<P, C>, &mut St) -> StopReason,
     ) -> Result<SimOutcome, ConfigError> {
         let o = *self.opts.options();
         let n = self.cl.state_dim();
@@ -162,18 +215,16 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             t_prev: o.t0,
             steps: 0,
             controller_evals: 0,
+            extra_rhs: 0,
             record,
             observer,
             started: Instant::now(),
         };
-        let stop = match self.opts.sampling() {
-            None => run.continuous(&mut self.cl, stepper),
-            Some((ts, substeps)) => run.sampled(&mut self.cl, stepper, ts, substeps),
-        };
+        let stop = drive(&mut run, &mut self.cl, stepper);
         let wall_seconds = run.started.elapsed().as_secs_f64();
         let st1 = stats_of(stepper);
         let counters = RunCounters {
-            rhs_evals: st1.0 - st0.0,
+            rhs_evals: st1.0 - st0.0 + run.extra_rhs,
             controller_evals: run.controller_evals,
             accepted_steps: st1.1 - st0.1,
             rejected_steps: st1.2 - st0.2,
@@ -219,6 +270,8 @@ struct Run<'o> {
     t_prev: f64,
     steps: u64,
     controller_evals: u64,
+    /// Plant evaluations outside the stepper's statistics (event-located runs).
+    extra_rhs: u64,
     record: Record,
     observer: Option<&'o mut dyn FnMut(&Sample<'_>) -> Flow>,
     started: Instant,
@@ -549,6 +602,321 @@ impl Run<'_> {
                 }
                 if let Err(f) = self.finite_check(cl, false) {
                     return StopReason::Fault(f);
+                }
+                if let Err(f) = self.limits_check() {
+                    return StopReason::Fault(f);
+                }
+            }
+            self.t = target;
+        }
+    }
+}
+
+/// The event-located continuous loop through the sliding mode ([`Simulation::run_filippov`]).
+impl Run<'_> {
+    fn filippov<P: Plant<f64>, C: Controller<f64>>(
+        &mut self,
+        cl: &mut ClosedLoop<P, C>,
+        dp: &mut DormandPrince,
+        fil: &mut Filippov,
+        fo: &FilippovOptions,
+    ) -> StopReason {
+        let stop = self.filippov_loop(cl, dp, fil, fo);
+        self.extra_rhs += fil.plant_evals;
+        self.controller_evals += fil.controller_evals;
+        stop
+    }
+
+    /// s (m = 1: its only component) at `(t, y)` by a controller evaluation.
+    fn s_scalar<P: Plant<f64>, C: Controller<f64>>(
+        &mut self,
+        cl: &mut ClosedLoop<P, C>,
+        t: f64,
+        y: &[f64],
+    ) -> f64 {
+        self.controller_evals += 1;
+        cl.evaluate(t, y).1[0]
+    }
+
+    fn push_event(&mut self, t: f64, kind: EventKind, value: f64, max: usize) -> Result<(), Fault> {
+        self.record.push_event(SlidingEvent { t, kind, value });
+        let k = self.record.events().map_or(0, |e| e.len());
+        if k >= max {
+            return Err(too_many_events(t, k));
+        }
+        Ok(())
+    }
+
+    /// Tries to enter the sliding motion at the current point (ρ ≤ ε already checked): the
+    /// sliding condition with margin on a copy, then projection and σ = σ_eq on `y`.
+    fn try_enter<P: Plant<f64>, C: Controller<f64>>(
+        &mut self,
+        cl: &mut ClosedLoop<P, C>,
+        fil: &mut Filippov,
+        fo: &FilippovOptions,
+        rho: f64,
+    ) -> Result<bool, Fault> {
+        let mut yt = self.y.clone();
+        fil.project_z(cl, self.t, &mut yt);
+        if !fil.set_sigma_eq(cl, self.t, &mut yt) {
+            return Ok(false);
+        }
+        match fil.condition(cl, self.t, &yt) {
+            Some(c) if c <= 1.0 - fo.entry_margin => {
+                self.y.copy_from_slice(&yt);
+                self.push_event(self.t, EventKind::EnterSliding, rho, fo.max_events)?;
+                Ok(true)
+            }
+            _ => Ok(false),
+        }
+    }
+
+    fn filippov_loop<P: Plant<f64>, C: Controller<f64>>(
+        &mut self,
+        cl: &mut ClosedLoop<P, C>,
+        dp: &mut DormandPrince,
+        fil: &mut Filippov,
+        fo: &FilippovOptions,
+    ) -> StopReason {
+        let m = cl.input_dim();
+        let n_grid = self.opts.grid_points() as u64;
+        let dt_out = self.opts.options().dt_out;
+        let eps_enter = fo.entry_time * fil.k2();
+        let mut yt = vec![0.0; self.y.len()];
+        let mut kg: u64 = 0;
+        let mut sliding = false;
+        let mut s_prev = if m == 1 {
+            self.s_scalar(cl, self.t, &self.y.clone())
+        } else {
+            0.0
+        };
+        let y0 = self.y.clone();
+        let mut rho_prev = fil.residual(cl, self.t, &y0);
+        if rho_prev <= eps_enter {
+            match self.try_enter(cl, fil, fo, rho_prev) {
+                Ok(e) => sliding = e,
+                Err(f) => return StopReason::Fault(f),
+            }
+        }
+        loop {
+            if self.opts.grid_time(kg) <= self.t + self.tol(dt_out) {
+                self.controller_evals += 1;
+                cl.clear_control_fault();
+                let yc = self.y.clone();
+                let (u, s): (Vec<f64>, Vec<f64>) = if sliding {
+                    fil.residual(cl, self.t, &yc);
+                    let (u, s) = fil.output();
+                    (u.to_vec(), s.to_vec())
+                } else {
+                    let (u, s) = cl.evaluate(self.t, &yc);
+                    (u.to_vec(), s.to_vec())
+                };
+                if let Some(f) = cl.controller_fault() {
+                    self.t_prev = self.t;
+                    self.y_prev.copy_from_slice(&self.y);
+                    return StopReason::Fault(f);
+                }
+                if let Some((i, v)) = first_non_finite(&u) {
+                    self.t_prev = self.t;
+                    self.y_prev.copy_from_slice(&self.y);
+                    return StopReason::Fault(self.non_finite(self.t, Component::Control(i), v));
+                }
+                if self.record_point(&u, &s) == Flow::Stop {
+                    return StopReason::Observer { t: self.t };
+                }
+                kg += 1;
+                if kg >= n_grid {
+                    return StopReason::Completed;
+                }
+            }
+            let target = self.opts.grid_time(kg);
+            let tol = self.tol(dt_out);
+            while target - self.t > tol {
+                self.y_prev.copy_from_slice(&self.y);
+                self.t_prev = self.t;
+                cl.clear_control_fault();
+                if !sliding {
+                    let res = dp.step(cl, self.t, &mut self.y, target);
+                    self.steps += 1;
+                    if let Some(f) = cl.controller_fault() {
+                        self.restore();
+                        return StopReason::Fault(f);
+                    }
+                    match res {
+                        Ok(tn) => {
+                            if let Err(f) = self.accept_time(tn, target, tol) {
+                                return StopReason::Fault(f);
+                            }
+                        }
+                        Err(e) => {
+                            let f = self.map_integrate_error(e, cl, true);
+                            self.restore();
+                            return StopReason::Fault(f);
+                        }
+                    }
+                    if let Err(f) = self.finite_check(cl, true) {
+                        return StopReason::Fault(f);
+                    }
+                    cl.project(&mut self.y);
+                    let (t0, h) = dp
+                        .dense_step()
+                        .unwrap_or((self.t_prev, self.t - self.t_prev));
+                    let mut theta_end = 1.0;
+                    // m = 1: a sign change of s inside the step is located and the step cut there
+                    if m == 1 {
+                        let yc = self.y.clone();
+                        let mut sb = self.s_scalar(cl, self.t, &yc);
+                        if s_prev != 0.0 && (sb == 0.0 || sb.signum() != s_prev.signum()) {
+                            let sg = -s_prev.signum();
+                            let (_, hi) = bisect(
+                                |th| {
+                                    dense(dp, th, &mut yt);
+                                    sg * self.s_scalar(cl, t0 + th * h, &yt.clone())
+                                },
+                                h,
+                                t0,
+                            );
+                            if hi < 1.0 {
+                                dense(dp, hi, &mut self.y);
+                                self.t = t0 + hi * h;
+                                cl.project(&mut self.y);
+                                theta_end = hi;
+                                let yc = self.y.clone();
+                                sb = self.s_scalar(cl, self.t, &yc);
+                            }
+                            let yc = self.y.clone();
+                            let rate = fil.residual(cl, self.t, &yc);
+                            // a sign change found again at the located time (rounding of s
+                            // there) is the same crossing: recorded once
+                            let same =
+                                self.record
+                                    .events()
+                                    .and_then(|e| e.last())
+                                    .is_some_and(|e| {
+                                        e.kind == EventKind::Crossing
+                                            && (self.t - e.t).abs()
+                                                <= 64.0 * f64::EPSILON * self.t.abs().max(1.0)
+                                    });
+                            if !same {
+                                if let Err(f) = self.push_event(
+                                    self.t,
+                                    EventKind::Crossing,
+                                    rate,
+                                    fo.max_events,
+                                ) {
+                                    return StopReason::Fault(f);
+                                }
+                            }
+                        }
+                        s_prev = sb;
+                    }
+                    let yc = self.y.clone();
+                    let mut rho = fil.residual(cl, self.t, &yc);
+                    if rho <= eps_enter {
+                        if rho_prev > eps_enter {
+                            // the first point of the step with ρ below the threshold
+                            let (_, hi) = bisect(
+                                |th| {
+                                    dense(dp, th * theta_end, &mut yt);
+                                    let yc = yt.clone();
+                                    eps_enter - fil.residual(cl, t0 + th * theta_end * h, &yc)
+                                },
+                                h * theta_end,
+                                t0,
+                            );
+                            if hi < 1.0 {
+                                dense(dp, hi * theta_end, &mut self.y);
+                                self.t = t0 + hi * theta_end * h;
+                                cl.project(&mut self.y);
+                                let yc = self.y.clone();
+                                rho = fil.residual(cl, self.t, &yc);
+                            }
+                        }
+                        match self.try_enter(cl, fil, fo, rho) {
+                            Ok(e) => sliding = e,
+                            Err(f) => return StopReason::Fault(f),
+                        }
+                    }
+                    rho_prev = rho;
+                } else {
+                    fil.failed = false;
+                    let res = {
+                        let mut sys = SlidingSystem { cl, f: fil };
+                        dp.step(&mut sys, self.t, &mut self.y, target)
+                    };
+                    self.steps += 1;
+                    let leave_at_start =
+                        fil.failed || res.is_err() || cl.controller_fault().is_some();
+                    if !leave_at_start {
+                        let tn = res.unwrap_or(self.t);
+                        if let Err(f) = self.accept_time(tn, target, tol) {
+                            return StopReason::Fault(f);
+                        }
+                    }
+                    let mut ok = !leave_at_start;
+                    if ok {
+                        let t = self.t;
+                        fil.project_z(cl, t, &mut self.y);
+                        ok = fil.set_sigma_eq(cl, t, &mut self.y);
+                    }
+                    if !ok {
+                        // no equivalent σ (or the step failed): resume the free motion at the
+                        // step start
+                        self.restore();
+                        cl.clear_control_fault();
+                        sliding = false;
+                        if let Err(f) = self.push_event(
+                            self.t,
+                            EventKind::LeaveSliding,
+                            f64::NAN,
+                            fo.max_events,
+                        ) {
+                            return StopReason::Fault(f);
+                        }
+                        s_prev = 0.0;
+                        rho_prev = 0.0;
+                        continue;
+                    }
+                    let yc = self.y.clone();
+                    let c_end = fil.condition(cl, self.t, &yc);
+                    if !matches!(c_end, Some(c) if c <= 1.0) {
+                        let (t0, h) = dp
+                            .dense_step()
+                            .unwrap_or((self.t_prev, self.t - self.t_prev));
+                        let (lo, _) = bisect(
+                            |th| {
+                                dense(dp, th, &mut yt);
+                                let tt = t0 + th * h;
+                                fil.project_z(cl, tt, &mut yt);
+                                let yc = yt.clone();
+                                fil.condition(cl, tt, &yc).map_or(1.0, |c| c - 1.0)
+                            },
+                            h,
+                            t0,
+                        );
+                        dense(dp, lo, &mut self.y);
+                        self.t = if lo > 0.0 { t0 + lo * h } else { self.t_prev };
+                        if lo == 0.0 {
+                            self.y.copy_from_slice(&self.y_prev);
+                        }
+                        let t = self.t;
+                        fil.project_z(cl, t, &mut self.y);
+                        let yc = self.y.clone();
+                        let c = fil.condition(cl, t, &yc).unwrap_or(f64::NAN);
+                        fil.set_sigma_eq(cl, t, &mut self.y);
+                        sliding = false;
+                        if let Err(f) =
+                            self.push_event(t, EventKind::LeaveSliding, c, fo.max_events)
+                        {
+                            return StopReason::Fault(f);
+                        }
+                        s_prev = 0.0;
+                        rho_prev = 0.0;
+                    }
+                    if let Err(f) = self.finite_check(cl, true) {
+                        return StopReason::Fault(f);
+                    }
+                    cl.project(&mut self.y);
                 }
                 if let Err(f) = self.limits_check() {
                     return StopReason::Fault(f);

@@ -41,9 +41,10 @@ pub fn sections(sc: &Scenario) -> Vec<(&'static str, String)> {
         integrator,
         simulation,
         sweep,
+        sliding,
         source: _,
     } = sc;
-    vec![
+    let mut v = vec![
         ("name", format!("{name:?}")),
         ("n", format!("{n:?}")),
         ("m", format!("{m:?}")),
@@ -55,7 +56,12 @@ pub fn sections(sc: &Scenario) -> Vec<(&'static str, String)> {
         ("integrator", format!("{integrator:?}")),
         ("simulation", format!("{simulation:?}")),
         ("sweep", format!("{sweep:?}")),
-    ]
+    ];
+    // only when set, so that the identity of every other scenario is unchanged
+    if let Some(f) = sliding {
+        v.push(("sliding", format!("{f:?}")));
+    }
+    v
 }
 
 /// The canonical rendering of the effective scenario: one `field = rendering` line per

@@ -150,6 +150,7 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
     let actuator = simulation::actuator(&v, raw.actuator)?;
     // [simulation] before the integrator: h_max defaults to dt_out.
     let simulation = simulation::simulation(&v, raw.simulation, n)?;
+    let sliding = simulation::sliding(&v, raw.integrator.as_ref(), &simulation)?;
     let integrator = simulation::integrator(&v, raw.integrator, &simulation)?;
     let sweep = validate_spec(raw.sweep, &source, &plant, &uncertainty, &simulation)?;
     let name = match raw.name {
@@ -180,6 +181,7 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
         controller,
         actuator,
         integrator,
+        sliding,
         simulation,
         sweep,
         source,

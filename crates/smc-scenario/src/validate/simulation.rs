@@ -103,6 +103,67 @@ pub(super) fn simulation(
     Ok(simulation)
 }
 
+/// `integrator.sliding` (with `entry_time`, `entry_margin`): None unless `"filippov"`, which
+/// needs `kind = "dopri5"` and continuous mode.
+pub(super) fn sliding(
+    v: &V<'_>,
+    raw: Option<&RawIntegrator>,
+    simulation: &SimulationSpec,
+) -> Result<Option<smc_sim::FilippovOptions>, ScenarioError> {
+    let Some(RawIntegrator::Dopri5 {
+        sliding,
+        entry_time,
+        entry_margin,
+        ..
+    }) = raw
+    else {
+        return Ok(None);
+    };
+    let on = match sliding.as_deref() {
+        None | Some("none") => false,
+        Some("filippov") => true,
+        Some(other) => {
+            return Err(v.src.invalid(
+                "integrator.sliding",
+                format!("must be \"none\" or \"filippov\", got {other:?}"),
+            ))
+        }
+    };
+    if !on {
+        for (key, given) in [
+            ("integrator.entry_time", entry_time.is_some()),
+            ("integrator.entry_margin", entry_margin.is_some()),
+        ] {
+            if given {
+                return Err(v
+                    .src
+                    .invalid(key, "only allowed with sliding = \"filippov\""));
+            }
+        }
+        return Ok(None);
+    }
+    if simulation.mode != Mode::Continuous {
+        return Err(v.src.invalid(
+            "integrator.sliding",
+            "\"filippov\" needs simulation.mode = \"continuous\"",
+        ));
+    }
+    let d = smc_sim::FilippovOptions::default();
+    let entry_time = v.opt_positive("integrator.entry_time", *entry_time, d.entry_time)?;
+    let entry_margin = entry_margin.unwrap_or(d.entry_margin);
+    if !(0.0..1.0).contains(&entry_margin) {
+        return Err(v.src.invalid(
+            "integrator.entry_margin",
+            format!("must lie in [0, 1), got {}", num(entry_margin)),
+        ));
+    }
+    Ok(Some(smc_sim::FilippovOptions {
+        entry_time,
+        entry_margin,
+        ..d
+    }))
+}
+
 /// and sample period.
 pub(super) fn integrator(
     v: &V<'_>,
@@ -124,6 +185,7 @@ pub(super) fn integrator(
             h_min,
             h_max,
             max_steps,
+            ..
         }) => {
             let h_min = v.opt_positive("integrator.h_min", h_min, 1e-12)?;
             let h_max = v.opt_positive("integrator.h_max", h_max, simulation.dt_out)?;
