@@ -239,6 +239,7 @@ fn time_panel(y_label: &str, runs: &[&Done], get: &dyn Fn(&Trajectory) -> Vec<f6
             .collect(),
         x_is_time: true,
         y_range: None,
+        markers: Vec::new(),
     }
 }
 
@@ -318,6 +319,7 @@ fn uncontrolled_figures(ex: &Example, unc: &Done) -> Vec<PendingFigure> {
             series: vec![series("", &unc.data.z_col(a), unc.data.z_col(b), 1, 1)],
             x_is_time: false,
             y_range: None,
+            markers: Vec::new(),
         })
         .collect();
     let mut f = Figure::new(
@@ -354,6 +356,7 @@ fn uncontrolled_figures(ex: &Example, unc: &Done) -> Vec<PendingFigure> {
             series: vec![series("", unc.data.t(), unc.data.z_col(i), 1, 1)],
             x_is_time: true,
             y_range: None,
+            markers: Vec::new(),
         })
         .collect();
     let states = (1..=n)
@@ -465,6 +468,7 @@ fn kappa_figure(ex: &Example, runs: &[&Done]) -> PendingFigure {
             .collect(),
         x_is_time: true,
         y_range: None,
+        markers: Vec::new(),
     };
     // Head room above the curve for the legend.
     let mut panel = panel;

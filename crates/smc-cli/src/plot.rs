@@ -74,6 +74,20 @@ pub struct Panel {
     pub x_is_time: bool,
     /// Fixed vertical range (a zoom); `None` = fit the data. Curves are clipped to it.
     pub y_range: Option<(f64, f64)>,
+    /// Vertical lines at event times (e.g. reaching, entering and leaving the sliding motion);
+    /// empty for most figures, which then render exactly as without the field.
+    pub markers: Vec<Marker>,
+}
+
+/// A vertical line across a panel at `x`, with a legend entry per distinct name.
+#[derive(Clone, Debug)]
+pub struct Marker {
+    /// Abscissa (s).
+    pub x: f64,
+    /// Legend entry (shared by markers of the same kind).
+    pub name: String,
+    /// Index into the colour palette.
+    pub color: usize,
 }
 
 /// A column of panels with a title.
@@ -398,7 +412,27 @@ where
             }
         }
     }
-    if p.series.iter().any(|s| !s.name.is_empty()) {
+    let mut named: Vec<&str> = Vec::new();
+    for mk in p.markers.iter().filter(|mk| mk.x.is_finite()) {
+        let style = ShapeStyle {
+            color: PALETTE[mk.color % PALETTE.len()].to_rgba(),
+            filled: false,
+            stroke_width: 1,
+        };
+        let line = chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(mk.x, yr.0), (mk.x, yr.1)],
+                style,
+            )))
+            .map_err(s)?;
+        if !named.contains(&mk.name.as_str()) {
+            named.push(&mk.name);
+            line.label(mk.name.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x + 12, y - 7), (x + 12, y + 7)], style)
+            });
+        }
+    }
+    if p.series.iter().any(|s| !s.name.is_empty()) || !named.is_empty() {
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
@@ -492,6 +526,7 @@ mod tests {
                 }],
                 x_is_time: true,
                 y_range: None,
+                markers: Vec::new(),
             }],
         );
         render(&dir.join("fig"), &fig).unwrap();

@@ -108,9 +108,46 @@ pub fn time_figure(
                 .collect(),
             x_is_time: true,
             y_range: None,
+            markers: runs.first().map(|r| event_markers(r)).unwrap_or_default(),
         })
         .collect();
     Figure::new(title, panels)
+}
+
+/// The events of an event-located run (`integrator.sliding = "filippov"`) as vertical lines:
+/// the reaching time (first crossing of s = 0, unless that is an entry), every entry into and every
+/// departure from the sliding motion. Later crossings are not drawn (their number is in
+/// metrics.json). Empty for every other run.
+pub fn event_markers(r: &Trajectory) -> Vec<plot::Marker> {
+    let Some(events) = r.record.events() else {
+        return Vec::new();
+    };
+    let summary = smc_sim::SlidingSummary::new(events, r.t().last().copied().unwrap_or(0.0));
+    let mut out = Vec::new();
+    // the reaching time gets its own line only when it is a crossing (not an entry)
+    if let Some(t) = summary
+        .reaching_time
+        .filter(|&t| summary.sliding_onset != Some(t))
+    {
+        out.push(plot::Marker {
+            x: t,
+            name: "s = 0 reached".into(),
+            color: 7,
+        });
+    }
+    for e in events {
+        let (name, color) = match e.kind {
+            smc_sim::EventKind::Crossing => continue,
+            smc_sim::EventKind::EnterSliding => ("sliding entered", 2),
+            smc_sim::EventKind::LeaveSliding => ("sliding left", 3),
+        };
+        out.push(plot::Marker {
+            x: e.t,
+            name: name.into(),
+            color,
+        });
+    }
+    out
 }
 
 /// Phase portrait(s): z1–z2 for n = 2; z1–z2, z1–z3, z2–z3 for n = 3; z1–z2 otherwise.
@@ -143,6 +180,7 @@ pub fn phase_figure(title: &str, runs: &[&Trajectory]) -> Option<Figure> {
                 .collect(),
             x_is_time: false,
             y_range: None,
+            markers: Vec::new(),
         })
         .collect();
     let mut f = Figure::new(title, panels);

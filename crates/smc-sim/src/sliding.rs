@@ -115,8 +115,8 @@ pub struct SlidingEvent {
     pub t: f64,
     /// What happened.
     pub kind: EventKind,
-    /// The figure the event was decided on: the crossing rate `|Φ|` (`|ṡ|` there) for a
-    /// crossing; the residual `ρ` for an entry; `gauge(σ̇_eq)/k2` for a departure (NaN when σ_eq
+    /// The figure the event was decided on: the residual `ρ = (k2|s|)^(1/2) + |Φ|` at the
+    /// located point for a crossing (there `ρ ≈ |Φ| = |ṡ|`, the crossing rate) and an entry; `gauge(σ̇_eq)/k2` for a departure (NaN when σ_eq
     /// was not found).
     #[cfg_attr(feature = "serde", serde(with = "crate::serde_num"))]
     pub value: f64,

@@ -11,7 +11,7 @@ mod surface;
 mod sweep;
 
 use crate::raw::{RawMatrix, RawScenario};
-use crate::spec::{num, Mat, Scenario, ScenarioError, Source};
+use crate::spec::{num, ControllerSpec, Mat, Scenario, ScenarioError, Source};
 
 pub(crate) use controller::control_error;
 pub(crate) use simulation::check_budget;
@@ -151,6 +151,17 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
     // [simulation] before the integrator: h_max defaults to dt_out.
     let simulation = simulation::simulation(&v, raw.simulation, n)?;
     let sliding = simulation::sliding(&v, raw.integrator.as_ref(), &simulation)?;
+    if sliding.is_some()
+        && !matches!(
+            controller,
+            ControllerSpec::PaperAsta { .. } | ControllerSpec::Sta { .. } | ControllerSpec::Msta(_)
+        )
+    {
+        return Err(source.invalid(
+            "integrator.sliding",
+            "\"filippov\" needs a super-twisting-type law: controller.law = \"paper-asta\", \"sta\" or \"msta\"",
+        ));
+    }
     let integrator = simulation::integrator(&v, raw.integrator, &simulation)?;
     let sweep = validate_spec(raw.sweep, &source, &plant, &uncertainty, &simulation)?;
     let name = match raw.name {
