@@ -645,6 +645,15 @@ where
     fn init_memory(&self, _t0: T, _z0: &[T], w0: &mut [T]) {
         self.law.init(w0);
     }
+    /// Resets the surface's initial-state constant from `z0` (`‖z1(0)‖` of eq. 9, through
+    /// [`SlidingSurface::reset_initial_state`]), clears the latest fault and writes the law's
+    /// initial memory: the surface is the only owner of `‖z1(0)‖`, and this is the only place
+    /// a run's z0 reaches it.
+    fn start(&mut self, t0: T, z0: &[T], w0: &mut [T]) {
+        self.surface.reset_initial_state(z0);
+        self.fault = None;
+        self.init_memory(t0, z0, w0);
+    }
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
         // decided at construction: a constant B* never enters the per-evaluation update
         if self.varying.is_some() {
@@ -769,7 +778,8 @@ where
         }
     }
 
-    /// Forms `B*(t, z)`, checks it (finite, z1 rows zero: eq. 7), forms `QB*(t, z) = Q2 B2(t, z)`,
+    /// Asks the model whether `(t, z)` is in its domain ([`NominalModel::domain_fault`]), forms
+    /// `B*(t, z)`, checks it (finite, z1 rows zero: eq. 7), forms `QB*(t, z) = Q2 B2(t, z)`,
     /// its extreme singular values and the condition check against `max_condition`, then its
     /// inverse; stores `QB*`, `(QB*)⁻¹`, `‖QB*‖₂` (the law's context, eq. 26/28) and `cond₂`.
     /// On an error nothing is stored.
@@ -777,6 +787,9 @@ where
         let Some(vg) = self.varying.as_mut() else {
             return Ok(());
         };
+        if let Some(f) = self.model.domain_fault(t, z) {
+            return Err(f);
+        }
         self.model.input_matrix_at(t, z, vg.bstar.as_mut_slice());
         let (n, m) = vg.bstar.shape();
         let k = n - m;

@@ -47,6 +47,7 @@ mod record;
 mod serde_num;
 mod sim;
 pub mod sliding;
+pub mod stream;
 
 pub use closed_loop::{ClosedLoop, ControlFaultMark, HeldPlant};
 pub use error::{Component, ConfigError, Fault};
@@ -55,6 +56,7 @@ pub use options::{Mode, SimOptions, ValidOptions};
 pub use record::{Record, Sample};
 pub use sim::{simulate, Flow, SimOutcome, Simulation, StopReason};
 pub use sliding::{EventKind, FilippovOptions, SlidingEvent, SlidingSummary};
+pub use stream::MetricsAccumulator;
 
 /// Re-export of the integrator crate, so users of the simulator can name steppers without a
 /// second dependency.

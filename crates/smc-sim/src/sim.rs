@@ -7,13 +7,14 @@ use smc_integrate::{DormandPrince, IntegrateError, Stepper};
 
 use crate::closed_loop::{first_non_finite, ClosedLoop};
 use crate::error::{Component, ConfigError, Fault};
-use crate::metrics::{Metrics, RunCounters};
+use crate::metrics::{Metrics, RunCounters, SettleTime, SETTLE_EPS};
 use crate::options::{SimOptions, ValidOptions};
 use crate::record::{Record, Sample};
 use crate::sliding::{
     bisect, dense, too_many_events, EventKind, Filippov, FilippovOptions, SlidingEvent,
     SlidingSystem,
 };
+use crate::stream::MetricsAccumulator;
 
 /// What an observer asks for after seeing a grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -161,10 +162,45 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             *dp = dp.clone().with_dense_output(true);
         }
         let fo = *fo;
-        self.run_driver(dp, z0, observer, &mut |run, cl, dp| {
-            run.record.track_events();
+        self.run_record(dp, z0, observer, &mut |run, cl, dp| {
+            run.events = Some(Vec::new());
             run.filippov(cl, dp, &mut fil, &fo)
         })
+    }
+
+    /// As [`Simulation::run_with_observer`] (observer optional), but the grid points go into a
+    /// [`MetricsAccumulator`] instead of a [`Record`]: the outcome's metrics are the same, bit
+    /// for bit, its `record` is empty (no row is stored), and the second value holds the
+    /// "stays below" times of ‖z‖ at `extra_z_eps` ([`MetricsAccumulator::new`]). What a sweep
+    /// runs: it needs metrics, not trajectories.
+    pub fn run_metrics_only<St: Stepper>(
+        &mut self,
+        stepper: &mut St,
+        z0: &[f64],
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+        extra_z_eps: &[f64],
+    ) -> Result<(SimOutcome, Vec<SettleTime>), ConfigError> {
+        let q = self.cl.memory_dim();
+        let labels: Vec<_> = (0..q)
+            .map(|i| self.cl.controller().memory_label(i))
+            .collect();
+        let kappa = labels.iter().position(|l| l.name == "kappa_hat");
+        let acc = MetricsAccumulator::new(
+            self.cl.input_dim(),
+            kappa,
+            self.opts.options().reach_eps,
+            &SETTLE_EPS,
+            extra_z_eps,
+        );
+        let sampling = self.opts.sampling();
+        let (mut out, acc, _) =
+            self.run_sink(stepper, z0, observer, |_| Ok(acc), &mut |run, cl, st| {
+                run.plain(cl, st, sampling)
+            })?;
+        let (metrics, extra) = acc.finish(out.metrics_counters());
+        out.metrics = metrics;
+        out.record = Record::with_capacity(0, self.cl.state_dim(), self.cl.input_dim(), q, labels);
+        Ok((out, extra))
     }
 
     fn run_inner<St: Stepper>(
@@ -174,19 +210,58 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
         observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
     ) -> Result<SimOutcome, ConfigError> {
         let sampling = self.opts.sampling();
-        self.run_driver(stepper, z0, observer, &mut |run, cl, st| match sampling {
-            None => run.continuous(cl, st),
-            Some((ts, substeps)) => run.sampled(cl, st, ts, substeps),
+        self.run_record(stepper, z0, observer, &mut |run, cl, st| {
+            run.plain(cl, st, sampling)
         })
     }
 
-    fn run_driver<St: Stepper>(
+    /// The run into a [`Record`] (with the events of `drive`, if it tracks any) and its
+    /// metrics.
+    fn run_record<St: Stepper>(
         &mut self,
         stepper: &mut St,
         z0: &[f64],
         observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
-        drive: &mut dyn FnMut(&mut Run<'_>, &mut ClosedLoop<P, C>, &mut St) -> StopReason,
+        drive: &mut Drive<'_, P, C, St, Record>,
     ) -> Result<SimOutcome, ConfigError> {
+        let reach_eps = self.opts.options().reach_eps;
+        let (mut out, mut record, events) = self.run_sink(
+            stepper,
+            z0,
+            observer,
+            |sim| {
+                let (n, m, q) = (sim.cl.state_dim(), sim.cl.input_dim(), sim.cl.memory_dim());
+                let labels = (0..q)
+                    .map(|i| sim.cl.controller().memory_label(i))
+                    .collect();
+                let points = sim.opts.grid_points();
+                Record::try_with_capacity(points, n, m, q, labels)
+                    .map_err(|bytes| ConfigError::RecordTooLarge { points, bytes })
+            },
+            drive,
+        )?;
+        if let Some(events) = events {
+            record.track_events();
+            for e in events {
+                record.push_event(e);
+            }
+        }
+        out.metrics = Metrics::from_record(&record, reach_eps, out.metrics_counters());
+        out.record = record;
+        Ok(out)
+    }
+
+    /// The run, with grid points going to the sink made by `sink` (after the initial state is
+    /// checked). The outcome's `record` is empty and its `metrics` hold only the counters; the
+    /// callers fill both from the sink.
+    fn run_sink<St: Stepper, R: GridSink>(
+        &mut self,
+        stepper: &mut St,
+        z0: &[f64],
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+        sink: impl FnOnce(&Self) -> Result<R, ConfigError>,
+        drive: &mut Drive<'_, P, C, St, R>,
+    ) -> Result<(SimOutcome, R, Option<Vec<SlidingEvent>>), ConfigError> {
         let o = *self.opts.options();
         let n = self.cl.state_dim();
         let q = self.cl.memory_dim();
@@ -199,12 +274,7 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
                 bound: o.divergence_bound,
             });
         }
-        let labels = (0..q)
-            .map(|i| self.cl.controller().memory_label(i))
-            .collect();
-        let points = self.opts.grid_points();
-        let record = Record::try_with_capacity(points, n, self.cl.input_dim(), q, labels)
-            .map_err(|bytes| ConfigError::RecordTooLarge { points, bytes })?;
+        let sink = sink(self)?;
         let st0 = stats_of(stepper);
         let mut run = Run {
             opts: self.opts,
@@ -216,7 +286,8 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             steps: 0,
             controller_evals: 0,
             extra_rhs: 0,
-            record,
+            events: None,
+            record: sink,
             observer,
             started: Instant::now(),
         };
@@ -230,15 +301,62 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             rejected_steps: st1.2 - st0.2,
             wall_seconds,
         };
-        let metrics = Metrics::from_record(&run.record, o.reach_eps, counters);
-        Ok(SimOutcome {
+        let empty = Record::with_capacity(0, n, self.cl.input_dim(), q, Vec::new());
+        let out = SimOutcome {
             final_z: run.y[..n].to_vec(),
             final_w: run.y[n..].to_vec(),
             t_reached: run.t,
-            record: run.record,
-            metrics,
+            metrics: Metrics::from_record(&empty, o.reach_eps, counters),
+            record: empty,
             stop,
-        })
+        };
+        Ok((out, run.record, run.events))
+    }
+}
+
+/// What a run does between its start and its stop reason: the continuous or sampled loop
+/// ([`Run::plain`]) or the event-located loop of [`Simulation::run_filippov`].
+type Drive<'d, P, C, St, R> =
+    dyn FnMut(&mut Run<'_, R>, &mut ClosedLoop<P, C>, &mut St) -> StopReason + 'd;
+
+impl SimOutcome {
+    /// The run counters held in `metrics`.
+    fn metrics_counters(&self) -> RunCounters {
+        let m = &self.metrics;
+        RunCounters {
+            rhs_evals: m.rhs_evals,
+            controller_evals: m.controller_evals,
+            accepted_steps: m.accepted_steps,
+            rejected_steps: m.rejected_steps,
+            wall_seconds: m.wall_seconds,
+        }
+    }
+}
+
+/// Where a run puts its grid points: a [`Record`] (the trajectory) or a
+/// [`MetricsAccumulator`] (the metrics only).
+trait GridSink {
+    fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]);
+    fn len(&self) -> usize;
+}
+
+impl GridSink for Record {
+    #[inline]
+    fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]) {
+        Record::push(self, t, z, u, s, w);
+    }
+    fn len(&self) -> usize {
+        Record::len(self)
+    }
+}
+
+impl GridSink for MetricsAccumulator {
+    #[inline]
+    fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]) {
+        MetricsAccumulator::push(self, t, z, u, s, w);
+    }
+    fn len(&self) -> usize {
+        MetricsAccumulator::len(self)
     }
 }
 
@@ -259,7 +377,7 @@ fn stats_of<St: Stepper>(st: &St) -> (u64, u64, u64) {
 }
 
 /// Mutable state of one run.
-struct Run<'o> {
+struct Run<'o, R> {
     opts: ValidOptions,
     n: usize,
     /// `[z; w]`, the current accepted state.
@@ -272,7 +390,9 @@ struct Run<'o> {
     controller_evals: u64,
     /// Plant evaluations outside the stepper's statistics (event-located runs).
     extra_rhs: u64,
-    record: Record,
+    /// Located events (event-located runs only; `None` otherwise).
+    events: Option<Vec<SlidingEvent>>,
+    record: R,
     observer: Option<&'o mut dyn FnMut(&Sample<'_>) -> Flow>,
     started: Instant,
 }
@@ -280,7 +400,20 @@ struct Run<'o> {
 /// How often (in steps) the wall clock is read.
 const WALL_CHECK_EVERY: u64 = 64;
 
-impl Run<'_> {
+impl<R: GridSink> Run<'_, R> {
+    /// The continuous (`sampling = None`) or sampled-data loop.
+    fn plain<P: Plant<f64>, C: Controller<f64>, St: Stepper>(
+        &mut self,
+        cl: &mut ClosedLoop<P, C>,
+        stepper: &mut St,
+        sampling: Option<(f64, usize)>,
+    ) -> StopReason {
+        match sampling {
+            None => self.continuous(cl, stepper),
+            Some((ts, substeps)) => self.sampled(cl, stepper, ts, substeps),
+        }
+    }
+
     /// Slack for "reached this event time": relative 1e-9 of the smallest event spacing plus a
     /// few ulps of t.
     fn tol(&self, spacing: f64) -> f64 {
@@ -412,8 +545,15 @@ impl Run<'_> {
         let n = self.n;
         self.record.push(self.t, &self.y[..n], u, s, &self.y[n..]);
         if let Some(obs) = self.observer.as_mut() {
-            let k = self.record.len() - 1;
-            obs(&self.record.sample(k))
+            let sample = Sample {
+                index: self.record.len() - 1,
+                t: self.t,
+                z: &self.y[..n],
+                u,
+                s,
+                w: &self.y[n..],
+            };
+            obs(&sample)
         } else {
             Flow::Continue
         }
@@ -613,7 +753,7 @@ impl Run<'_> {
 }
 
 /// The event-located continuous loop through the sliding mode ([`Simulation::run_filippov`]).
-impl Run<'_> {
+impl<R: GridSink> Run<'_, R> {
     fn filippov<P: Plant<f64>, C: Controller<f64>>(
         &mut self,
         cl: &mut ClosedLoop<P, C>,
@@ -639,8 +779,9 @@ impl Run<'_> {
     }
 
     fn push_event(&mut self, t: f64, kind: EventKind, value: f64, max: usize) -> Result<(), Fault> {
-        self.record.push_event(SlidingEvent { t, kind, value });
-        let k = self.record.events().map_or(0, |e| e.len());
+        let events = self.events.get_or_insert_with(Vec::new);
+        events.push(SlidingEvent { t, kind, value });
+        let k = events.len();
         if k >= max {
             return Err(too_many_events(t, k));
         }
@@ -789,8 +930,8 @@ impl Run<'_> {
                             // a sign change found again at the located time (rounding of s
                             // there) is the same crossing: recorded once
                             let same =
-                                self.record
-                                    .events()
+                                self.events
+                                    .as_ref()
                                     .and_then(|e| e.last())
                                     .is_some_and(|e| {
                                         e.kind == EventKind::Crossing
