@@ -10,7 +10,7 @@
 
 use core::ops::Range;
 
-use smc_core::{sgn, sig_half, Real, StateLabel};
+use smc_core::{sgn, sig_half, FilippovStructure, Real, SignSet, StateLabel};
 
 use crate::error::{check_dim, non_negative, positive, to_real, ControlError};
 use crate::implicit::{scalar_sat, scalar_sign, scalar_sta, scalar_tanh};
@@ -366,6 +366,14 @@ impl<T: Real> ReachingLaw<T> for SuperTwisting<T> {
         for i in 0..self.m {
             dw[i] = (self.k1 * sig_half(s_next[i]) - r_bar[i] - w[i]) / ts;
         }
+    }
+    /// `v̇_i = −k2 sgn(s_i)`: Filippov set `−k2 [−1, 1]^m` at `s = 0`.
+    fn filippov(&self) -> Option<FilippovStructure> {
+        Some(FilippovStructure {
+            integral_offset: 0,
+            rate_bound: self.gains.k2,
+            set: SignSet::Box,
+        })
     }
 }
 

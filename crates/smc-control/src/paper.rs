@@ -3,7 +3,7 @@
 
 use core::ops::Range;
 
-use smc_core::{norm, Real, StateLabel};
+use smc_core::{norm, FilippovStructure, Real, SignSet, StateLabel};
 
 use crate::implicit::sta_radius;
 
@@ -480,6 +480,15 @@ impl<T: Real> ReachingLaw<T> for PaperAsta<T> {
         }
         dw[m] = (kappa_next - kappa) / ts;
     }
+    /// σ of eq. (27): `σ̇ = −k2 s/‖s‖`, Filippov set `−k2 B̄` (closed unit ball) at `s = 0`;
+    /// the other terms of eq. (26) and (28) are continuous in `s` (0 at `s = 0`).
+    fn filippov(&self) -> Option<FilippovStructure> {
+        Some(FilippovStructure {
+            integral_offset: 0,
+            rate_bound: self.gains.k2,
+            set: SignSet::Ball,
+        })
+    }
 }
 
 /// Gains of the multivariable (unit-vector) super-twisting law: `k1, k2, k3 > 0`.
@@ -606,5 +615,13 @@ impl<T: Real> ReachingLaw<T> for UnitVectorSta<T> {
             };
             dw[i] = (self.k1 * phi + self.k3 * s_next[i] - r_bar[i] - w[i]) / ts;
         }
+    }
+    /// `σ̇ = −k2 s/‖s‖`: Filippov set `−k2 B̄` at `s = 0`.
+    fn filippov(&self) -> Option<FilippovStructure> {
+        Some(FilippovStructure {
+            integral_offset: 0,
+            rate_bound: self.k2.to_f64(),
+            set: SignSet::Ball,
+        })
     }
 }

@@ -61,6 +61,11 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         progress(s.t);
         Flow::Continue
     };
+    if let (Some(fo), smc_integrate::StepperConfig::Dopri5(dpo)) = (&sc.sliding, &sc.integrator) {
+        // integrator.sliding = "filippov": event-located Dormand–Prince through the sliding mode
+        let mut dp = smc_integrate::DormandPrince::new(*dpo, dim)?.with_dense_output(true);
+        return Ok(sim.run_filippov(&mut dp, &z0, fo, Some(&mut obs))?);
+    }
     let mut stepper = sc.integrator.build(dim)?;
     let out = sim.run_with_observer(&mut stepper, &z0, &mut obs)?;
     Ok(out)
@@ -77,6 +82,14 @@ pub fn simulate_metrics<P: Plant<f64>, C: Controller<f64>>(
     opts: &SimOptions,
     extra_z_eps: &[f64],
 ) -> Result<(SimOutcome, Vec<SettleTime>), RunError> {
+    if sc.sliding.is_some() {
+        // the event-located path records into a Record; metrics-only runs do not have it
+        return Err(RunError::Config(smc_sim::ConfigError::InvalidOption {
+            name: "sliding",
+            value: f64::NAN,
+            requirement: "integrator.sliding = \"filippov\" is not supported by metrics-only runs (smc sweep)",
+        }));
+    }
     let mut sim = Simulation::new(plant, controller, opts)?;
     let dim = sim.ode_dim();
     let z0 = sc.simulation.initial_state.clone();

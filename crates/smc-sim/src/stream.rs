@@ -218,6 +218,8 @@ impl MetricsAccumulator {
             accepted_steps: counters.accepted_steps,
             rejected_steps: counters.rejected_steps,
             wall_seconds: counters.wall_seconds,
+            // metrics-only runs locate no events
+            sliding: None,
         };
         let extra = self.extra.iter().map(|x| x.settle(len, t)).collect();
         (metrics, extra)
