@@ -202,6 +202,30 @@ fn no_heap_allocation_per_step_after_setup() {
     dhat::assert_eq!(n, 0, "state-dependent B2 closed-loop RK4: {} blocks", n);
     assert!(y.iter().all(|x| x.is_finite()) && cl.controller_fault().is_none());
 
+    // --- closed-loop RK4 with plants written as expressions (`system = "custom"`, built from
+    // the shipped files): the compiled programs evaluate into preallocated registers ---
+    for file in ["lorenz-expr.toml", "manipulator-expr.toml"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples/scenarios")
+            .join(file);
+        let sc = smc::scenario::load(&path).unwrap();
+        let b = smc::scenario::build::build(&sc).unwrap();
+        let mut cl = ClosedLoop::new(b.plant, b.controller).unwrap();
+        let mut y = vec![0.0; cl.ode_dim()];
+        cl.initial_state(0.0, &sc.simulation.initial_state, &mut y)
+            .unwrap();
+        let mut rk = Rk4::new(1e-4, cl.ode_dim()).unwrap();
+        let mut t = 0.0;
+        let before = blocks();
+        for _ in 0..2000 {
+            t = rk.step(&mut cl, t, &mut y, 10.0).unwrap();
+            cl.project(&mut y);
+        }
+        let n = blocks() - before;
+        dhat::assert_eq!(n, 0, "{} closed-loop RK4: {} blocks in 2000 steps", file, n);
+        assert!(y.iter().all(|x| x.is_finite()) && cl.controller_fault().is_none());
+    }
+
     // --- one sampled-data period: sample, ZOH plant RK4 step, memory update ---
     let mut cl = ClosedLoop::new(duffing::paper_plant(), duffing_paper()).unwrap();
     let mut y = vec![0.0; cl.ode_dim()];
