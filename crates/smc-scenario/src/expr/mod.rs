@@ -181,6 +181,14 @@ enum Ins {
     F2(u32, u32, u32, Func),
     /// `norm` of `args[off..off+len]`.
     Norm(u32, u32, u32),
+    /// `norm` of two registers.
+    Norm2(u32, u32, u32),
+    /// `d = a*b + c` (two roundings, as written: a product used once, fused by [`fuse`]).
+    MulAdd(u32, u32, u32, u32),
+    /// `d = a*b - c`.
+    MulSub(u32, u32, u32, u32),
+    /// `d = c - a*b` (fields: d, c, a, b).
+    SubMul(u32, u32, u32, u32),
 }
 
 /// Key of an instruction without its destination, for sharing repeated sub-expressions.
@@ -208,6 +216,9 @@ pub struct Program {
     depends: Vec<bool>,
     uses_t: bool,
     uses_z: bool,
+    /// Whether any program input `u…` or `s…` is allowed (the uncertainty's scope): only then
+    /// does [`Evaluator::eval`] copy them into the registers.
+    reads_us: bool,
 }
 
 struct Compiler<'a> {
@@ -353,6 +364,9 @@ impl Compiler<'_> {
                     return Ok(self.constant(call(*f, &v)));
                 }
                 match (f, regs.as_slice()) {
+                    (Func::Norm, &[a, b]) => {
+                        self.emit(Key::F2(Func::Norm, a, b), |d| Ins::Norm2(d, a, b))
+                    }
                     (Func::Norm, _) => {
                         let off = self.args.len() as u32;
                         let len = regs.len() as u32;
@@ -390,6 +404,7 @@ impl Compiler<'_> {
     }
 }
 
+#[inline]
 fn bin(op: BinOp, x: f64, y: f64) -> f64 {
     match op {
         BinOp::Add => x + y,
@@ -400,6 +415,7 @@ fn bin(op: BinOp, x: f64, y: f64) -> f64 {
     }
 }
 
+#[inline]
 fn pow(x: f64, y: f64) -> f64 {
     if y == 2.0 {
         x * x
@@ -414,6 +430,7 @@ fn pow(x: f64, y: f64) -> f64 {
 
 /// `norm` as the built-in plants compute `‖s‖` (`Σ xᵢ²` from left to right, then `sqrt`; a
 /// scaled sum when the plain sum would under- or overflow).
+#[inline]
 fn norm(xs: impl Iterator<Item = f64> + Clone) -> f64 {
     let ss = xs.clone().fold(0.0, |acc, x| acc + x * x);
     let big = f64::MAX * f64::EPSILON;
@@ -433,6 +450,7 @@ fn norm(xs: impl Iterator<Item = f64> + Clone) -> f64 {
             .sqrt()
 }
 
+#[inline]
 fn f1(f: Func, x: f64) -> f64 {
     match f {
         Func::Sin => x.sin(),
@@ -473,6 +491,7 @@ fn f1(f: Func, x: f64) -> f64 {
     }
 }
 
+#[inline]
 fn f2(f: Func, x: f64, y: f64) -> f64 {
     match f {
         Func::Atan2 => x.atan2(y),
@@ -595,17 +614,100 @@ pub fn compile(asts: &[Ast], scope: Scope<'_>) -> Result<Program, (usize, ExprEr
         outputs.push(c.node(a).map_err(|e| (i, e))?);
         depends.push(reads_variable(a, scope.params));
     }
-    let init = c.regs.iter().map(|r| r.unwrap_or(0.0)).collect();
+    let init: Vec<f64> = c.regs.iter().map(|r| r.unwrap_or(0.0)).collect();
+    let code = fuse(c.code, &c.args, &outputs, init.len());
     Ok(Program {
         layout: scope.layout,
-        code: c.code,
+        code,
         args: c.args,
         init,
         outputs,
         depends,
         uses_t: c.uses_t,
         uses_z: c.uses_z,
+        reads_us: scope.allow_u || scope.allow_s,
     })
+}
+
+/// The registers an instruction reads.
+fn operands(ins: &Ins, args: &[u32], mut f: impl FnMut(u32)) {
+    match *ins {
+        Ins::Add(_, a, b)
+        | Ins::Sub(_, a, b)
+        | Ins::Mul(_, a, b)
+        | Ins::Div(_, a, b)
+        | Ins::Powf(_, a, b)
+        | Ins::F2(_, a, b, _)
+        | Ins::Norm2(_, a, b) => {
+            f(a);
+            f(b);
+        }
+        Ins::Powi(_, a, _) | Ins::Neg(_, a) | Ins::F1(_, a, _) => f(a),
+        Ins::Norm(_, off, len) => args[off as usize..(off + len) as usize]
+            .iter()
+            .for_each(|&a| f(a)),
+        Ins::MulAdd(_, a, b, c) | Ins::MulSub(_, a, b, c) | Ins::SubMul(_, c, a, b) => {
+            f(a);
+            f(b);
+            f(c);
+        }
+    }
+}
+
+/// Peephole pass: a product read only by one sum or difference moves into it (`MulAdd`,
+/// `MulSub`, `SubMul`), so that one dispatch does both operations. The arithmetic is unchanged
+/// (the product is rounded, then the sum: two roundings, not a fused multiply-add; `x + y` and
+/// `y + x` are the same in IEEE arithmetic). Registers are written once (SSA), so the product's
+/// operands still hold their values where the sum is.
+fn fuse(code: Vec<Ins>, args: &[u32], outputs: &[u32], nregs: usize) -> Vec<Ins> {
+    let mut uses = vec![0u32; nregs];
+    for ins in &code {
+        operands(ins, args, |r| uses[r as usize] += 1);
+    }
+    for &o in outputs {
+        uses[o as usize] += 1;
+    }
+    // the instruction defining each register, when it is a product read exactly once
+    let mut product: Vec<Option<(usize, u32, u32)>> = vec![None; nregs];
+    for (i, ins) in code.iter().enumerate() {
+        if let Ins::Mul(d, a, b) = *ins {
+            if uses[d as usize] == 1 {
+                product[d as usize] = Some((i, a, b));
+            }
+        }
+    }
+    let mut dead = vec![false; code.len()];
+    let mut out = code.clone();
+    for (i, ins) in code.iter().enumerate() {
+        let mut take = |r: u32| {
+            let p = product[r as usize].take();
+            if let Some((j, _, _)) = p {
+                dead[j] = true;
+            }
+            p
+        };
+        out[i] = match *ins {
+            Ins::Add(d, x, y) => match take(x) {
+                Some((_, a, b)) => Ins::MulAdd(d, a, b, y),
+                None => match take(y) {
+                    Some((_, a, b)) => Ins::MulAdd(d, a, b, x),
+                    None => *ins,
+                },
+            },
+            Ins::Sub(d, x, y) => match take(x) {
+                Some((_, a, b)) => Ins::MulSub(d, a, b, y),
+                None => match take(y) {
+                    Some((_, a, b)) => Ins::SubMul(d, x, a, b),
+                    None => *ins,
+                },
+            },
+            other => other,
+        };
+    }
+    out.into_iter()
+        .zip(dead)
+        .filter_map(|(ins, d)| (!d).then_some(ins))
+        .collect()
 }
 
 /// Parses and compiles `texts` together; the error carries the index of the failing text.
@@ -668,14 +770,28 @@ impl Program {
                 Ins::Neg(d, a) => r[d as usize] = -r[a as usize],
                 Ins::F1(d, a, f) => r[d as usize] = f1(f, r[a as usize]),
                 Ins::F2(d, a, b, f) => r[d as usize] = f2(f, r[a as usize], r[b as usize]),
+                Ins::MulAdd(d, a, b, c) => {
+                    r[d as usize] = r[a as usize] * r[b as usize] + r[c as usize]
+                }
+                Ins::MulSub(d, a, b, c) => {
+                    r[d as usize] = r[a as usize] * r[b as usize] - r[c as usize]
+                }
+                Ins::SubMul(d, c, a, b) => {
+                    r[d as usize] = r[c as usize] - r[a as usize] * r[b as usize]
+                }
+                Ins::Norm2(d, a, b) => {
+                    let (x, y) = (r[a as usize], r[b as usize]);
+                    // the common case of `norm` inline (0 + x² + y² = x² + y², as `norm`)
+                    let ss = x * x + y * y;
+                    r[d as usize] = if ss.is_finite() && ss * (f64::MAX * f64::EPSILON) >= 1.0 {
+                        ss.sqrt()
+                    } else {
+                        norm([x, y].into_iter())
+                    };
+                }
                 Ins::Norm(d, off, len) => {
                     let args = &self.args[off as usize..(off + len) as usize];
-                    let v = if let &[a, b] = args {
-                        norm([r[a as usize], r[b as usize]].into_iter())
-                    } else {
-                        norm(args.iter().map(|&a| r[a as usize]))
-                    };
-                    r[d as usize] = v;
+                    r[d as usize] = norm(args.iter().map(|&a| r[a as usize]));
                 }
             }
         }
@@ -709,17 +825,19 @@ impl Evaluator {
     pub fn eval(&self, t: f64, z: &[f64], u: &[f64], s: &[f64], out: &mut [f64]) {
         let Layout { n, m } = self.prog.layout;
         let mut r = self.regs.borrow_mut();
+        // element by element: a library `memcpy` call costs more than these few moves
         r[0] = t;
-        r[1..=n].copy_from_slice(&z[..n]);
-        if u.len() == m {
-            r[1 + n..1 + n + m].copy_from_slice(u);
-        } else {
-            r[1 + n..1 + n + m].fill(0.0);
+        for (x, &v) in r[1..=n].iter_mut().zip(z) {
+            *x = v;
         }
-        if s.len() == m {
-            r[1 + n + m..1 + n + 2 * m].copy_from_slice(s);
-        } else {
-            r[1 + n + m..1 + n + 2 * m].fill(0.0);
+        if self.prog.reads_us {
+            let (ru, rs) = r[1 + n..1 + n + 2 * m].split_at_mut(m);
+            for (i, x) in ru.iter_mut().enumerate() {
+                *x = if u.len() == m { u[i] } else { 0.0 };
+            }
+            for (i, x) in rs.iter_mut().enumerate() {
+                *x = if s.len() == m { s[i] } else { 0.0 };
+            }
         }
         self.prog.run(&mut r, out);
     }

@@ -110,13 +110,45 @@ fn constants_fold_and_repeats_are_shared() {
     let prog = compile_texts(&["a*2 + 1", "sin(2*t)*z1 + sin(2*t)^2"], scope(&p)).unwrap();
     assert!(!prog.output_depends(0));
     assert!(prog.output_depends(1));
-    // 2*t, sin, *z1, ^2 as a product, + : 5 instructions (sin(2*t) once), nothing for output 0
-    assert_eq!(prog.instructions(), 5, "{prog:?}");
+    // 2*t, sin (once), sin², then `sin*z1 + sin²` as one MulAdd: 4 instructions; nothing for
+    // output 0
+    assert_eq!(prog.instructions(), 4, "{prog:?}");
     let ev = Evaluator::new(prog);
     let mut out = [0.0; 2];
     ev.eval(0.3, &[2.0, 0.0, 0.0], &[], &[], &mut out);
     let s = 0.6f64.sin();
     assert_eq!(out, [17.0, s * 2.0 + s * s]);
+}
+
+/// The fusion of products into sums keeps the written arithmetic bit for bit, in every
+/// operand position, and leaves a product that is read twice alone.
+#[test]
+fn fused_products_keep_the_bits() {
+    let (z, t) = ([0.1f64, -2.3, 3.7], 0.9f64);
+    let p = vec![("a".to_string(), 8.0), ("b".to_string(), 60.0)];
+    let texts = [
+        "z1*z2 + z3",
+        "z3 + z1*z2",
+        "z1*z2 - z3",
+        "z3 - z1*z2",
+        "z1*z3 - a*z2",
+        "z1*t + z1*t*z2",
+    ];
+    let prog = compile_texts(&texts, scope(&p)).unwrap();
+    let ev = Evaluator::new(prog);
+    let mut out = [0.0; 6];
+    ev.eval(t, &z, &[0.0, 0.0], &[0.0, 0.0], &mut out);
+    let want = [
+        z[0] * z[1] + z[2],
+        z[2] + z[0] * z[1],
+        z[0] * z[1] - z[2],
+        z[2] - z[0] * z[1],
+        z[0] * z[2] - 8.0 * z[1],
+        z[0] * t + z[0] * t * z[1],
+    ];
+    for (g, w) in out.iter().zip(want) {
+        assert_eq!(g.to_bits(), w.to_bits(), "{out:?} vs {want:?}");
+    }
 }
 
 #[test]
