@@ -122,6 +122,21 @@ fn main() {
         "n12_dyn" => ctl_loop(n12_paper_dyn(), iters, nt, &nz, &nw),
         "rk4_lorenz" => rk4_loop(lorenz::paper_plant(), lorenz_paper(), iters),
         "rk4_lorenz_handplant" => rk4_loop(HandLorenzPlant, lorenz_paper(), iters),
+        // the closed loops `smc run` builds from lorenz.toml and lorenz-expr.toml (the same
+        // plant as `system = "custom"` expressions): benches/expr_plant.rs in counts
+        "rk4_file_lorenz" | "rk4_file_lorenz_expr" => {
+            let file = if kernel == "rk4_file_lorenz" {
+                "lorenz.toml"
+            } else {
+                "lorenz-expr.toml"
+            };
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("examples/scenarios")
+                .join(file);
+            let sc = smc::scenario::load(&path).unwrap();
+            let b = smc::scenario::build::build(&sc).unwrap();
+            rk4_loop(b.plant, b.controller, iters)
+        }
         "rk4_lorenz_libm" => rk4_loop(lorenz::paper_plant(), lorenz_paper_libm(), iters),
         "rk4_baseline_sqrt" => {
             let mut yb = [2.0, 4.0, -5.0, 0.0, 0.0, 1.0];

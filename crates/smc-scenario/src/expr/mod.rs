@@ -167,28 +167,117 @@ fn var_index(name: &str) -> Option<(char, usize)> {
     rest.parse().ok().map(|i| (c, i))
 }
 
-/// A compiled instruction: `d = op(a, b)` over registers.
+/// A compiled instruction `d = op(a, b)` over registers with indices of type `I` (`I` as
+/// compiled; `u8` for the evaluator's fixed 256-register file, see [`Evaluator`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Ins {
-    Add(u32, u32, u32),
-    Sub(u32, u32, u32),
-    Mul(u32, u32, u32),
-    Div(u32, u32, u32),
-    Powf(u32, u32, u32),
-    Powi(u32, u32, i32),
-    Neg(u32, u32),
-    F1(u32, u32, Func),
-    F2(u32, u32, u32, Func),
+enum Op<I> {
+    Add(I, I, I),
+    Sub(I, I, I),
+    Mul(I, I, I),
+    Div(I, I, I),
+    Powf(I, I, I),
+    Powi(I, I, i32),
+    Neg(I, I),
+    F1(I, I, Func),
+    F2(I, I, I, Func),
     /// `norm` of `args[off..off+len]`.
-    Norm(u32, u32, u32),
+    Norm(I, u32, u32),
     /// `norm` of two registers.
-    Norm2(u32, u32, u32),
+    Norm2(I, I, I),
     /// `d = a*b + c` (two roundings, as written: a product used once, fused by [`fuse`]).
-    MulAdd(u32, u32, u32, u32),
+    MulAdd(I, I, I, I),
     /// `d = a*b - c`.
-    MulSub(u32, u32, u32, u32),
+    MulSub(I, I, I, I),
     /// `d = c - a*b` (fields: d, c, a, b).
-    SubMul(u32, u32, u32, u32),
+    SubMul(I, I, I, I),
+}
+
+/// The instructions as compiled.
+type Ins = Op<u32>;
+
+/// A register index.
+trait Reg: Copy {
+    fn ix(self) -> usize;
+}
+impl Reg for u32 {
+    #[inline(always)]
+    fn ix(self) -> usize {
+        self as usize
+    }
+}
+impl Reg for u8 {
+    #[inline(always)]
+    fn ix(self) -> usize {
+        usize::from(self)
+    }
+}
+
+/// Registers in the evaluator's fixed-size file: a `u8` index into it needs no bounds check.
+const SMALL_REGS: usize = 256;
+
+/// `code` with `u8` register indices, when every index fits.
+fn narrow(code: &[Ins], args: &[u32]) -> Option<(Vec<Op<u8>>, Vec<u8>)> {
+    let n = |r: u32| u8::try_from(r).ok();
+    let mut out = Vec::with_capacity(code.len());
+    for ins in code {
+        out.push(match *ins {
+            Op::Add(d, a, b) => Op::Add(n(d)?, n(a)?, n(b)?),
+            Op::Sub(d, a, b) => Op::Sub(n(d)?, n(a)?, n(b)?),
+            Op::Mul(d, a, b) => Op::Mul(n(d)?, n(a)?, n(b)?),
+            Op::Div(d, a, b) => Op::Div(n(d)?, n(a)?, n(b)?),
+            Op::Powf(d, a, b) => Op::Powf(n(d)?, n(a)?, n(b)?),
+            Op::Powi(d, a, i) => Op::Powi(n(d)?, n(a)?, i),
+            Op::Neg(d, a) => Op::Neg(n(d)?, n(a)?),
+            Op::F1(d, a, f) => Op::F1(n(d)?, n(a)?, f),
+            Op::F2(d, a, b, f) => Op::F2(n(d)?, n(a)?, n(b)?, f),
+            Op::Norm(d, off, len) => Op::Norm(n(d)?, off, len),
+            Op::Norm2(d, a, b) => Op::Norm2(n(d)?, n(a)?, n(b)?),
+            Op::MulAdd(d, a, b, c) => Op::MulAdd(n(d)?, n(a)?, n(b)?, n(c)?),
+            Op::MulSub(d, a, b, c) => Op::MulSub(n(d)?, n(a)?, n(b)?, n(c)?),
+            Op::SubMul(d, c, a, b) => Op::SubMul(n(d)?, n(c)?, n(a)?, n(b)?),
+        });
+    }
+    let args = args.iter().map(|&a| n(a)).collect::<Option<Vec<_>>>()?;
+    Some((out, args))
+}
+
+/// Executes `code` over the registers `r` (the one interpreter loop, for both index widths).
+#[inline(always)]
+fn exec<I: Reg, R: ?Sized + std::ops::IndexMut<usize, Output = f64>>(
+    code: &[Op<I>],
+    args: &[I],
+    r: &mut R,
+) {
+    for ins in code {
+        match *ins {
+            Op::Add(d, a, b) => r[d.ix()] = r[a.ix()] + r[b.ix()],
+            Op::Sub(d, a, b) => r[d.ix()] = r[a.ix()] - r[b.ix()],
+            Op::Mul(d, a, b) => r[d.ix()] = r[a.ix()] * r[b.ix()],
+            Op::Div(d, a, b) => r[d.ix()] = r[a.ix()] / r[b.ix()],
+            Op::Powf(d, a, b) => r[d.ix()] = r[a.ix()].powf(r[b.ix()]),
+            Op::Powi(d, a, i) => r[d.ix()] = r[a.ix()].powi(i),
+            Op::Neg(d, a) => r[d.ix()] = -r[a.ix()],
+            Op::F1(d, a, f) => r[d.ix()] = f1(f, r[a.ix()]),
+            Op::F2(d, a, b, f) => r[d.ix()] = f2(f, r[a.ix()], r[b.ix()]),
+            Op::MulAdd(d, a, b, c) => r[d.ix()] = r[a.ix()] * r[b.ix()] + r[c.ix()],
+            Op::MulSub(d, a, b, c) => r[d.ix()] = r[a.ix()] * r[b.ix()] - r[c.ix()],
+            Op::SubMul(d, c, a, b) => r[d.ix()] = r[c.ix()] - r[a.ix()] * r[b.ix()],
+            Op::Norm2(d, a, b) => {
+                let (x, y) = (r[a.ix()], r[b.ix()]);
+                // the common case of `norm` inline (0 + x² + y² = x² + y², as `norm`)
+                let ss = x * x + y * y;
+                r[d.ix()] = if ss.is_finite() && ss * (f64::MAX * f64::EPSILON) >= 1.0 {
+                    ss.sqrt()
+                } else {
+                    norm([x, y].into_iter())
+                };
+            }
+            Op::Norm(d, off, len) => {
+                let xs = &args[off as usize..(off + len) as usize];
+                r[d.ix()] = norm(xs.iter().map(|&a| r[a.ix()]));
+            }
+        }
+    }
 }
 
 /// Key of an instruction without its destination, for sharing repeated sub-expressions.
@@ -759,42 +848,7 @@ impl Program {
     /// [`Layout`]). Allocates nothing.
     #[inline]
     pub fn run(&self, r: &mut [f64], out: &mut [f64]) {
-        for ins in &self.code {
-            match *ins {
-                Ins::Add(d, a, b) => r[d as usize] = r[a as usize] + r[b as usize],
-                Ins::Sub(d, a, b) => r[d as usize] = r[a as usize] - r[b as usize],
-                Ins::Mul(d, a, b) => r[d as usize] = r[a as usize] * r[b as usize],
-                Ins::Div(d, a, b) => r[d as usize] = r[a as usize] / r[b as usize],
-                Ins::Powf(d, a, b) => r[d as usize] = r[a as usize].powf(r[b as usize]),
-                Ins::Powi(d, a, i) => r[d as usize] = r[a as usize].powi(i),
-                Ins::Neg(d, a) => r[d as usize] = -r[a as usize],
-                Ins::F1(d, a, f) => r[d as usize] = f1(f, r[a as usize]),
-                Ins::F2(d, a, b, f) => r[d as usize] = f2(f, r[a as usize], r[b as usize]),
-                Ins::MulAdd(d, a, b, c) => {
-                    r[d as usize] = r[a as usize] * r[b as usize] + r[c as usize]
-                }
-                Ins::MulSub(d, a, b, c) => {
-                    r[d as usize] = r[a as usize] * r[b as usize] - r[c as usize]
-                }
-                Ins::SubMul(d, c, a, b) => {
-                    r[d as usize] = r[c as usize] - r[a as usize] * r[b as usize]
-                }
-                Ins::Norm2(d, a, b) => {
-                    let (x, y) = (r[a as usize], r[b as usize]);
-                    // the common case of `norm` inline (0 + x² + y² = x² + y², as `norm`)
-                    let ss = x * x + y * y;
-                    r[d as usize] = if ss.is_finite() && ss * (f64::MAX * f64::EPSILON) >= 1.0 {
-                        ss.sqrt()
-                    } else {
-                        norm([x, y].into_iter())
-                    };
-                }
-                Ins::Norm(d, off, len) => {
-                    let args = &self.args[off as usize..(off + len) as usize];
-                    r[d as usize] = norm(args.iter().map(|&a| r[a as usize]));
-                }
-            }
-        }
+        exec(&self.code, &self.args, r);
         for (o, &reg) in out.iter_mut().zip(&self.outputs) {
             *o = r[reg as usize];
         }
@@ -802,17 +856,39 @@ impl Program {
 }
 
 /// A [`Program`] with its own registers, evaluable through `&self` (the registers sit in a
-/// `RefCell`; evaluation allocates nothing).
+/// `RefCell`; evaluation allocates nothing). A program with at most 256 registers (every
+/// plant of the shipped files) runs over a fixed-size register file with `u8` indices, which
+/// needs no bounds checks; a larger one over a slice.
 #[derive(Clone, Debug)]
 pub struct Evaluator {
     prog: Program,
-    regs: RefCell<Vec<f64>>,
+    regs: Registers,
+}
+
+#[derive(Clone, Debug)]
+enum Registers {
+    /// `code` and `args` of the program with `u8` indices, and the fixed register file.
+    Small(Vec<Op<u8>>, Vec<u8>, RefCell<Box<[f64; SMALL_REGS]>>),
+    Large(RefCell<Vec<f64>>),
 }
 
 impl Evaluator {
     /// Wraps a program.
     pub fn new(prog: Program) -> Self {
-        let regs = RefCell::new(prog.registers());
+        let init = prog.registers();
+        let small = if init.len() <= SMALL_REGS {
+            narrow(&prog.code, &prog.args)
+        } else {
+            None
+        };
+        let regs = match small {
+            Some((code, args)) => {
+                let mut r = Box::new([0.0; SMALL_REGS]);
+                r[..init.len()].copy_from_slice(&init);
+                Registers::Small(code, args, RefCell::new(r))
+            }
+            None => Registers::Large(RefCell::new(init)),
+        };
         Self { prog, regs }
     }
     /// The program.
@@ -823,8 +899,27 @@ impl Evaluator {
     /// that may not use them never reads them).
     #[inline]
     pub fn eval(&self, t: f64, z: &[f64], u: &[f64], s: &[f64], out: &mut [f64]) {
+        match &self.regs {
+            Registers::Small(code, args, r) => {
+                let mut r = r.borrow_mut();
+                self.load(&mut r[..], t, z, u, s);
+                exec(code, args, &mut **r);
+                for (o, &reg) in out.iter_mut().zip(&self.prog.outputs) {
+                    *o = r[reg as usize];
+                }
+            }
+            Registers::Large(r) => {
+                let mut r = r.borrow_mut();
+                self.load(&mut r, t, z, u, s);
+                self.prog.run(&mut r, out);
+            }
+        }
+    }
+
+    /// Writes the variables into their registers ([`Layout`]).
+    #[inline(always)]
+    fn load(&self, r: &mut [f64], t: f64, z: &[f64], u: &[f64], s: &[f64]) {
         let Layout { n, m } = self.prog.layout;
-        let mut r = self.regs.borrow_mut();
         // element by element: a library `memcpy` call costs more than these few moves
         r[0] = t;
         for (x, &v) in r[1..=n].iter_mut().zip(z) {
@@ -839,7 +934,6 @@ impl Evaluator {
                 *x = if s.len() == m { s[i] } else { 0.0 };
             }
         }
-        self.prog.run(&mut r, out);
     }
 }
 

@@ -210,3 +210,24 @@ fn names_reserved() {
         assert!(!is_reserved(r), "{r}");
     }
 }
+
+/// A program with more than 256 registers runs over a slice (the fixed 256-register file is
+/// for the smaller ones): same value as the same sum in Rust.
+#[test]
+fn large_programs_use_the_slice_registers() {
+    let text = (1..=300)
+        .map(|k| format!("z1*{k}.5"))
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let p = Vec::new();
+    let prog = compile_texts(&[&text], scope(&p)).unwrap();
+    assert!(prog.register_count() > 256, "{}", prog.register_count());
+    let ev = Evaluator::new(prog);
+    let mut out = [0.0];
+    ev.eval(0.0, &[0.37, 0.0, 0.0], &[], &[], &mut out);
+    let want = (1..=300).fold(None, |acc: Option<f64>, k| {
+        let x = 0.37 * (k as f64 + 0.5);
+        Some(acc.map_or(x, |a| a + x))
+    });
+    assert_eq!(out[0].to_bits(), want.unwrap().to_bits());
+}
