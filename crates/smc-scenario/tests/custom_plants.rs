@@ -1,7 +1,8 @@
 //! `system = "custom"`: plants written as expressions in the scenario file. The Lorenz example
 //! in expressions gives the built-in Lorenz run; the manipulator's expressions agree with
 //! M(q)⁻¹ computed independently; the truth plant takes `[plant.truth_params]`; the shipped
-//! files that no Rust code knows run and converge.
+//! expression plants (the manipulator, and Chua's circuit that no Rust code knows) run and
+//! converge.
 
 use std::path::{Path, PathBuf};
 
@@ -172,7 +173,7 @@ fn manipulator_expressions_match_the_equations_of_motion() {
     }
 }
 
-/// The shipped plants no Rust code knows: both run to the end, reach s = 0 and regulate z.
+/// The shipped expression plants beside Lorenz: both run to the end, reach s = 0 and regulate z.
 #[test]
 fn shipped_expression_plants_run_and_converge() {
     for file in ["manipulator-expr.toml", "chua-expr.toml"] {
