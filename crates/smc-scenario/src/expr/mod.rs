@@ -20,6 +20,8 @@
 //! (`sin(2*t)` written twice is computed once) and keeps the written order of every
 //! operation otherwise, so that `a*b*c` is `(a*b)*c` exactly as the equivalent Rust is.
 //! `x^2` and `x^3` are products (`x*x`, `x*x*x`), other integer powers `powi`, the rest `powf`.
+//! A product read by exactly one sum or difference is then fused into it (one instruction, the
+//! same two roundings).
 
 mod parse;
 
