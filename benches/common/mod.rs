@@ -252,7 +252,7 @@ pub fn step<C: Controller<f64>>(
 /// δ = 0.15`; `QB* = I` so `u = −(ṡ_drift + r)` and `‖QB*‖ = 1`.
 #[inline(never)]
 pub fn lorenz_baseline(t: f64, z: &[f64; 3], w: &[f64; 3]) -> ([f64; 2], [f64; 2], [f64; 3]) {
-    lorenz_baseline_body(t, z, w, |r| r.powf(-0.25), |r| r.powf(0.75))
+    lorenz_baseline_body(t, z, w, 2.0, |r| r.powf(-0.25), |r| r.powf(0.75))
 }
 
 /// [`lorenz_baseline`] with `|z1|^(α−1) = |z1|^(−1/4)` written as `1/√√|z1|` and `|z1|^α` as
@@ -265,18 +265,20 @@ pub fn lorenz_baseline_sqrt(t: f64, z: &[f64; 3], w: &[f64; 3]) -> ([f64; 2], [f
         t,
         z,
         w,
+        2.0,
         |r| 1.0 / r.sqrt().sqrt(),
         |r| r.sqrt() * r.sqrt().sqrt(),
     )
 }
 
-/// The body of the two baselines; `pow_am1(r) = r^(α−1)` for `r = |z1| > ε`, `pow_a(r) = r^α`
-/// for `0 < r ≤ ε`.
+/// The body of the two baselines; `c0 = ‖z1(0)‖` (the surface's Γ c0 term, eq. 9: 2 for the
+/// paper's z(0)), `pow_am1(r) = r^(α−1)` for `r = |z1| > ε`, `pow_a(r) = r^α` for `0 < r ≤ ε`.
 #[inline(always)]
 fn lorenz_baseline_body(
     _t: f64,
     z: &[f64; 3],
     w: &[f64; 3],
+    c0: f64,
     pow_am1: impl Fn(f64) -> f64,
     pow_a: impl Fn(f64) -> f64,
 ) -> ([f64; 2], [f64; 2], [f64; 3]) {
@@ -284,7 +286,6 @@ fn lorenz_baseline_body(
     const B: f64 = 60.0;
     const C: f64 = 10.0 / 3.0;
     const ALPHA: f64 = 0.75;
-    const C0: f64 = 2.0; // ‖z1(0)‖
     const EPS: f64 = 1e-6;
     let (z1, z2, z3) = (z[0], z[1], z[2]);
     // drift a = A* z + B* f(z), f = [−z1 z3, z1 z2]
@@ -302,11 +303,11 @@ fn lorenz_baseline_body(
     } else {
         (EPS.powf(ALPHA - 1.0), 0.0)
     };
-    let s1 = (1.05 + 0.02 * C0) * z1 + z2 + 0.1 * psi;
-    let s2 = (-0.25 + 0.2 * C0) * z1 + z3 + 1.0 * psi;
+    let s1 = (1.05 + 0.02 * c0) * z1 + z2 + 0.1 * psi;
+    let s2 = (-0.25 + 0.2 * c0) * z1 + z3 + 1.0 * psi;
     // ṡ along the drift: (Υ + Γc0) a1 + a2 + Λ α|z1|^(α−1) a1
-    let d1 = (1.05 + 0.02 * C0) * a1 + a2 + 0.1 * ALPHA * p * a1;
-    let d2 = (-0.25 + 0.2 * C0) * a1 + a3 + 1.0 * ALPHA * p * a1;
+    let d1 = (1.05 + 0.02 * c0) * a1 + a2 + 0.1 * ALPHA * p * a1;
+    let d2 = (-0.25 + 0.2 * c0) * a1 + a3 + 1.0 * ALPHA * p * a1;
     // reaching law r = (k1 + κ̂) ‖s‖^(-1/2) s + k3 s − σ; σ̇ = −k2 s/‖s‖; κ̂̇ = ‖s‖^½/(2δ)
     let ns = (s1 * s1 + s2 * s2).sqrt();
     let (h, e, sq) = if ns > 0.0 {
@@ -450,6 +451,35 @@ pub fn rk4_baseline_step(t: f64, y: &mut [f64; 6], h: f64) {
 #[inline(never)]
 pub fn rk4_baseline_sqrt_step(t: f64, y: &mut [f64; 6], h: f64) {
     rk4_baseline_step_with(t, y, h, lorenz_baseline_sqrt)
+}
+
+/// [`rk4_baseline_step`] from any initial state: `c0 = ‖z1(0)‖ = |z0[0]|` is a run-time value
+/// (the surface's Γ c0 term, eq. 9), for a batch of hand-written runs over drawn z(0) (the
+/// `powf` law, as a user would write it).
+#[inline(never)]
+pub fn rk4_baseline_step_c0(t: f64, y: &mut [f64; 6], h: f64, c0: f64) {
+    let rhs = |t: f64, y: &[f64; 6]| -> [f64; 6] {
+        let z = [y[0], y[1], y[2]];
+        let (u, s, dw) = lorenz_baseline_body(
+            t,
+            &z,
+            &[y[3], y[4], y[5]],
+            c0,
+            |r| r.powf(-0.25),
+            |r| r.powf(0.75),
+        );
+        let dz = lorenz_truth_baseline(t, &z, &u, &s);
+        [dz[0], dz[1], dz[2], dw[0], dw[1], dw[2]]
+    };
+    let add = |y: &[f64; 6], k: &[f64; 6], c: f64| core::array::from_fn(|i| y[i] + c * k[i]);
+    let k1 = rhs(t, y);
+    let k2 = rhs(t + 0.5 * h, &add(y, &k1, 0.5 * h));
+    let k3 = rhs(t + 0.5 * h, &add(y, &k2, 0.5 * h));
+    let k4 = rhs(t + h, &add(y, &k3, h));
+    let w = h / 6.0;
+    for i in 0..6 {
+        y[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
 }
 
 /// One of the two hand-written Lorenz laws.

@@ -230,3 +230,106 @@ impl Stepper for Rk4 {
         &self.stats
     }
 }
+
+/// [`Rk4`] for systems whose dimension `D` is known at compile time: the stages live in
+/// stack arrays of length `D` and every loop has a constant trip count, so a monomorphised
+/// closed loop (`ClosedLoop<P, C>` of fixed-size parts) compiles to straight-line stage code.
+///
+/// The arithmetic is that of [`Rk4`] operation for operation (stages, the finiteness checks
+/// and their errors, the clipped last step, the counters), so both give the same bits
+/// (`tests/rk4_fixed.rs`); only the dimension check differs in what it compares against.
+#[derive(Clone, Debug)]
+pub struct Rk4Fixed<const D: usize> {
+    h: f64,
+    stats: Stats,
+}
+
+impl<const D: usize> Rk4Fixed<D> {
+    /// A stepper of step size `h > 0` for systems of dimension `D`.
+    pub fn new(h: f64) -> Result<Self, IntegrateError> {
+        check_h(h)?;
+        Ok(Self {
+            h,
+            stats: Stats::default(),
+        })
+    }
+    /// The step size.
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+    /// Resets the work counters.
+    pub fn reset(&mut self) {
+        self.stats = Stats::default();
+    }
+}
+
+impl<const D: usize> Stepper for Rk4Fixed<D> {
+    fn name(&self) -> &'static str {
+        "rk4"
+    }
+    fn step<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        y: &mut [f64],
+        t_end: f64,
+    ) -> Result<f64, IntegrateError> {
+        check_dims(D, sys, y)?;
+        let len = y.len();
+        let Ok(y) = <&mut [f64; D]>::try_from(y) else {
+            return Err(IntegrateError::DimensionMismatch {
+                what: "state y",
+                expected: D,
+                got: len,
+            });
+        };
+        if t >= t_end {
+            return Ok(t);
+        }
+        let (h, t_new, _) = clip_step(t, self.h, t_end);
+        let half = 0.5 * h;
+        let mut k1 = [0.0; D];
+        let mut k2 = [0.0; D];
+        let mut k3 = [0.0; D];
+        let mut k4 = [0.0; D];
+        let mut tmp = [0.0; D];
+        sys.rhs(t, y, &mut k1);
+        if let Some(i) = axpy_finite(&mut tmp, y, half, &k1) {
+            return Err(IntegrateError::NonFinite {
+                t,
+                component: i,
+                value: k1[i],
+                source_kind: NonFiniteSource::Derivative,
+            });
+        }
+        sys.rhs(t + half, &tmp, &mut k2);
+        if let Some(i) = axpy_finite(&mut tmp, y, half, &k2) {
+            axpy_rest(&mut tmp[i..], &y[i..], half, &k2[i..]);
+        }
+        sys.rhs(t + half, &tmp, &mut k3);
+        if let Some(i) = axpy_finite(&mut tmp, y, h, &k3) {
+            axpy_rest(&mut tmp[i..], &y[i..], h, &k3[i..]);
+        }
+        sys.rhs(t_new, &tmp, &mut k4);
+        self.stats.rhs_evals += 4;
+        let w = h / 6.0;
+        for i in 0..D {
+            let v = y[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            if !v.is_finite() {
+                return Err(IntegrateError::NonFinite {
+                    t: t_new,
+                    component: i,
+                    value: v,
+                    source_kind: NonFiniteSource::State,
+                });
+            }
+            tmp[i] = v;
+        }
+        *y = tmp;
+        self.stats.accepted += 1;
+        Ok(t_new)
+    }
+    fn stats(&self) -> &Stats {
+        &self.stats
+    }
+}

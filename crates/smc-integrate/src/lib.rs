@@ -36,7 +36,7 @@ mod fixed;
 
 pub use any::{AnyStepper, StepperConfig};
 pub use dopri::{DormandPrince, DpOptions};
-pub use fixed::{Euler, Rk4};
+pub use fixed::{Euler, Rk4, Rk4Fixed};
 
 /// A first-order ODE system `ẏ = F(t, y)` written in place.
 ///

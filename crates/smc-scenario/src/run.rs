@@ -44,10 +44,41 @@ pub enum RunError {
     Integrator(#[from] smc_integrate::IntegrateError),
 }
 
+/// The scenario's stepper for a loop of ODE dimension `dim`, bound to `$st` in `$body`: for
+/// RK4 and `dim == $d` (a dimension known at compile time, 0 for none) the fixed-size
+/// [`smc_integrate::Rk4Fixed`] (the same bits as [`smc_integrate::Rk4`], straight-line stage
+/// code), else the run-time [`smc_integrate::AnyStepper`].
+macro_rules! with_stepper {
+    ($d:expr, $sc:expr, $dim:expr, |$st:ident| $body:expr) => {{
+        match $sc.integrator {
+            smc_integrate::StepperConfig::Rk4 { h } if $d > 0 && $dim == $d => {
+                let mut $st = smc_integrate::Rk4Fixed::<{ $d }>::new(h)?;
+                $body
+            }
+            _ => {
+                let mut $st = $sc.integrator.build($dim)?;
+                $body
+            }
+        }
+    }};
+}
+
 /// Runs any plant/controller pair from `sc.simulation.initial_state` with the scenario's
 /// integrator and `opts`; `progress` is called with the simulated time at every output-grid
 /// sample.
 pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
+    sc: &Scenario,
+    plant: P,
+    controller: C,
+    opts: &SimOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimOutcome, RunError> {
+    simulate_dim::<0, P, C>(sc, plant, controller, opts, progress)
+}
+
+/// [`simulate`] for a loop whose ODE dimension is `D` when known at compile time (0: not
+/// known): RK4 then runs on [`smc_integrate::Rk4Fixed`].
+fn simulate_dim<const D: usize, P: Plant<f64>, C: Controller<f64>>(
     sc: &Scenario,
     plant: P,
     controller: C,
@@ -61,9 +92,11 @@ pub fn simulate<P: Plant<f64>, C: Controller<f64>>(
         progress(s.t);
         Flow::Continue
     };
-    let mut stepper = sc.integrator.build(dim)?;
-    let out = sim.run_with_observer(&mut stepper, &z0, &mut obs)?;
-    Ok(out)
+    with_stepper!(D, sc, dim, |stepper| Ok(sim.run_with_observer(
+        &mut stepper,
+        &z0,
+        &mut obs
+    )?))
 }
 
 /// As [`simulate`] without progress, but recording only the metrics
@@ -77,11 +110,26 @@ pub fn simulate_metrics<P: Plant<f64>, C: Controller<f64>>(
     opts: &SimOptions,
     extra_z_eps: &[f64],
 ) -> Result<(SimOutcome, Vec<SettleTime>), RunError> {
+    simulate_metrics_dim::<0, P, C>(sc, plant, controller, opts, extra_z_eps)
+}
+
+/// [`simulate_metrics`] with the compile-time ODE dimension `D` of [`simulate_dim`].
+fn simulate_metrics_dim<const D: usize, P: Plant<f64>, C: Controller<f64>>(
+    sc: &Scenario,
+    plant: P,
+    controller: C,
+    opts: &SimOptions,
+    extra_z_eps: &[f64],
+) -> Result<(SimOutcome, Vec<SettleTime>), RunError> {
     let mut sim = Simulation::new(plant, controller, opts)?;
     let dim = sim.ode_dim();
     let z0 = sc.simulation.initial_state.clone();
-    let mut stepper = sc.integrator.build(dim)?;
-    Ok(sim.run_metrics_only(&mut stepper, &z0, None, extra_z_eps)?)
+    with_stepper!(D, sc, dim, |stepper| Ok(sim.run_metrics_only(
+        &mut stepper,
+        &z0,
+        None,
+        extra_z_eps
+    )?))
 }
 
 /// The visitor of [`simulate_built`]: runs the typed parts with [`simulate`].
@@ -93,8 +141,12 @@ pub(crate) struct SimulateVisitor<'a, 'p> {
 
 impl crate::build::typed::PartsVisitor for SimulateVisitor<'_, '_> {
     type Output = Result<SimOutcome, RunError>;
-    fn visit<P: Plant<f64>, C: Controller<f64>>(self, plant: P, controller: C) -> Self::Output {
-        simulate(self.sc, plant, controller, self.opts, self.progress)
+    fn visit<const D: usize, P: Plant<f64>, C: Controller<f64>>(
+        self,
+        plant: P,
+        controller: C,
+    ) -> Self::Output {
+        simulate_dim::<D, P, C>(self.sc, plant, controller, self.opts, self.progress)
     }
 }
 
@@ -107,8 +159,12 @@ pub(crate) struct MetricsVisitor<'a> {
 
 impl crate::build::typed::PartsVisitor for MetricsVisitor<'_> {
     type Output = Result<(SimOutcome, Vec<SettleTime>), RunError>;
-    fn visit<P: Plant<f64>, C: Controller<f64>>(self, plant: P, controller: C) -> Self::Output {
-        simulate_metrics(self.sc, plant, controller, self.opts, self.extra_z_eps)
+    fn visit<const D: usize, P: Plant<f64>, C: Controller<f64>>(
+        self,
+        plant: P,
+        controller: C,
+    ) -> Self::Output {
+        simulate_metrics_dim::<D, P, C>(self.sc, plant, controller, self.opts, self.extra_z_eps)
     }
 }
 

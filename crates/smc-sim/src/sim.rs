@@ -217,6 +217,11 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             record: sink,
             observer,
             started: Instant::now(),
+            sqrt_n_slack: if n <= 1_000_000 {
+                (n as f64).sqrt() * (1.0 + 1e-9)
+            } else {
+                f64::INFINITY
+            },
         };
         let stop = match self.opts.sampling() {
             None => run.continuous(&mut self.cl, stepper),
@@ -316,6 +321,9 @@ struct Run<'o, R> {
     record: R,
     observer: Option<&'o mut dyn FnMut(&Sample<'_>) -> Flow>,
     started: Instant,
+    /// `√n (1 + 1e-9)` for the divergence pre-check of [`Run::limits_check`] (∞ for n > 10⁶,
+    /// where the rounding bound of the norm would not hold: the norm is then always taken).
+    sqrt_n_slack: f64,
 }
 
 /// How often (in steps) the wall clock is read.
@@ -418,13 +426,22 @@ impl<R: GridSink> Run<'_, R> {
     fn limits_check(&mut self) -> Result<(), Fault> {
         let n = self.n;
         let bound = self.opts.options().divergence_bound;
-        let zn = norm(&self.y[..n]);
-        if zn > bound {
-            return Err(Fault::Diverged {
-                t: self.t,
-                norm: zn,
-                bound,
-            });
+        let z = &self.y[..n];
+        // ‖z‖ ≤ √n · max|z_i| (and the scaled `norm` rounds to at most (1 + nε) above it):
+        // well inside the bound the norm itself is not needed. The decision is that of the
+        // norm; only its divisions and square root are saved.
+        let scale = z
+            .iter()
+            .fold(0.0f64, |s, x| if x.abs() > s { x.abs() } else { s });
+        if !(scale * self.sqrt_n_slack <= bound) {
+            let zn = norm(z);
+            if zn > bound {
+                return Err(Fault::Diverged {
+                    t: self.t,
+                    norm: zn,
+                    bound,
+                });
+            }
         }
         if self.steps >= self.opts.options().max_steps {
             return Err(Fault::StepBudgetExhausted {

@@ -33,8 +33,14 @@ use crate::sweep::wrap::NoisyController;
 pub trait PartsVisitor {
     /// The visitor's result.
     type Output;
-    /// Receives the truth plant and the controller.
-    fn visit<P: Plant<f64>, C: Controller<f64>>(self, plant: P, controller: C) -> Self::Output;
+    /// Receives the truth plant and the controller; `D` is the dimension n + q of the
+    /// continuous-mode closed-loop ODE when it is known at compile time (the paper's law:
+    /// q = m + 1), else 0.
+    fn visit<const D: usize, P: Plant<f64>, C: Controller<f64>>(
+        self,
+        plant: P,
+        controller: C,
+    ) -> Self::Output;
 }
 
 /// Measurement noise of a sweep draw, added by [`NoisyController`] (see there).
@@ -54,30 +60,42 @@ enum Truth<A, B> {
     Scaled(B),
 }
 
-fn visit_truth<A: Plant<f64>, B: Plant<f64>, C: Controller<f64>, V: PartsVisitor>(
+fn visit_truth<
+    const D: usize,
+    A: Plant<f64>,
+    B: Plant<f64>,
+    C: Controller<f64>,
+    V: PartsVisitor,
+>(
     truth: Truth<A, B>,
     controller: C,
     v: V,
 ) -> V::Output {
     match truth {
-        Truth::Plain(p) => v.visit(p, controller),
-        Truth::Scaled(p) => v.visit(p, controller),
+        Truth::Plain(p) => v.visit::<D, _, _>(p, controller),
+        Truth::Scaled(p) => v.visit::<D, _, _>(p, controller),
     }
 }
 
-fn visit_noisy<A: Plant<f64>, B: Plant<f64>, C: Controller<f64>, V: PartsVisitor>(
+fn visit_noisy<
+    const D: usize,
+    A: Plant<f64>,
+    B: Plant<f64>,
+    C: Controller<f64>,
+    V: PartsVisitor,
+>(
     truth: Truth<A, B>,
     controller: C,
     noise: Option<Noise>,
     v: V,
 ) -> V::Output {
     match noise {
-        Some(n) => visit_truth(
+        Some(n) => visit_truth::<D, _, _, _, _>(
             truth,
             NoisyController::new(controller, n.std, n.seed, n.slot),
             v,
         ),
-        None => visit_truth(truth, controller, v),
+        None => visit_truth::<D, _, _, _, _>(truth, controller, v),
     }
 }
 
@@ -115,9 +133,10 @@ where
 }
 
 /// One named system: `$model` is the nominal model of the controller, `$truth_model` and
-/// `$dist` the truth plant's parts; `$n`, `$m` its compile-time sizes.
+/// `$dist` the truth plant's parts; `$n`, `$m` its compile-time sizes and `$d` = n + m + 1 the
+/// closed-loop ODE dimension under the paper's law.
 macro_rules! typed_system {
-    ($nominal:expr, $o:expr, $noise:expr, $v:expr, $model:expr, $truth_model:expr, $dist:expr, $n:ty, $m:ty) => {{
+    ($nominal:expr, $o:expr, $noise:expr, $v:expr, $model:expr, $truth_model:expr, $dist:expr, $n:ty, $m:ty, $d:expr) => {{
         let (nominal, o, noise, v) = ($nominal, $o, $noise, $v);
         let parts = (|| {
             let model = $model.ok()?;
@@ -140,7 +159,7 @@ macro_rules! typed_system {
                     return Err(v);
                 };
                 match SlidingModeController::with_options(s, model, law, options) {
-                    Ok(c) => Ok(visit_noisy(truth, c, noise, v)),
+                    Ok(c) => Ok(visit_noisy::<{ $d }, _, _, _, _>(truth, c, noise, v)),
                     Err(_) => Err(v),
                 }
             }
@@ -149,7 +168,7 @@ macro_rules! typed_system {
                     return Err(v);
                 };
                 match SlidingModeController::with_options(s, model, law, options) {
-                    Ok(c) => Ok(visit_noisy(truth, c, noise, v)),
+                    Ok(c) => Ok(visit_noisy::<0, _, _, _, _>(truth, c, noise, v)),
                     Err(_) => Err(v),
                 }
             }
@@ -184,7 +203,8 @@ pub fn with_typed_parts<V: PartsVisitor>(
             pt.model::<f64>(),
             lorenz_uncertainty(scale).disturbance::<f64>(),
             nalgebra::U3,
-            nalgebra::U2
+            nalgebra::U2,
+            6
         ),
         (PlantSpec::Duffing(pn), PlantSpec::Duffing(pt)) => typed_system!(
             nominal,
@@ -195,7 +215,8 @@ pub fn with_typed_parts<V: PartsVisitor>(
             pt.model::<f64>(),
             duffing_uncertainty(scale).disturbance::<f64>(),
             nalgebra::U2,
-            nalgebra::U1
+            nalgebra::U1,
+            4
         ),
         _ => Err(v),
     }
