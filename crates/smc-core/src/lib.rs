@@ -98,6 +98,15 @@ pub trait NominalModel<T: Real> {
     fn constant_input(&self) -> bool {
         true
     }
+    /// `Some` when `(t, z)` lies outside the region where the model is defined (e.g. a
+    /// coordinate singularity such as the Euler-angle one of a quadrotor's `B2(η)`): a
+    /// controller asks before it evaluates `B*(t, z)` and reports the answer as its fault
+    /// instead of producing an input from a meaningless gain. Default: `None` (defined
+    /// everywhere). Read per evaluation only for models with a state-dependent `B*`.
+    fn domain_fault(&self, t: T, z: &[T]) -> Option<ControllerFault> {
+        let _ = (t, z);
+        None
+    }
 }
 
 /// The nalgebra dimension types of a model (`Const<K>` for sizes fixed at compile time, `Dyn`
@@ -165,6 +174,14 @@ pub trait SlidingSurface<T: Real> {
     /// The constant linear part `Q` (column-major m×n) into `q`; it equals the Jacobian on the
     /// z2 columns everywhere.
     fn linear_part(&self, q: &mut [T]);
+    /// Fixes the constants that depend on the run's initial state from `z0` (length n, finite
+    /// entries: callers check, a surface leaves itself unchanged otherwise). For the paper's
+    /// surface this is `‖z1(0)‖` of eq. (9); surfaces without such a constant ignore the call
+    /// (the default). Called by [`Controller::start`] — the one place a run's initial state
+    /// reaches the surface.
+    fn reset_initial_state(&mut self, z0: &[T]) {
+        let _ = z0;
+    }
 }
 
 /// Names a component of a controller's state for recording (`sigma1`, `kappa_hat`, …).
@@ -219,6 +236,16 @@ pub enum ControllerFault {
         /// The admissible magnitude (relative tolerance × max|B*|).
         tolerance: f64,
     },
+    /// The state lies outside the model's domain ([`NominalModel::domain_fault`]), e.g. too
+    /// close to a coordinate singularity: `value` (what `what` names) is beyond `limit`.
+    OutsideModelDomain {
+        /// What is measured, e.g. `"|cos θ| (Euler-angle singularity at θ = ±90°)"`.
+        what: &'static str,
+        /// Its value at the state.
+        value: f64,
+        /// The admissible limit.
+        limit: f64,
+    },
     /// An entry of `B*(t, z)` is NaN or infinite.
     NonFiniteInputMatrix {
         /// Row (0-based).
@@ -255,6 +282,10 @@ impl core::fmt::Display for ControllerFault {
                 "B*(t, z) is not in regular form: B*[{row}][{col}] = {value:e} \
                  (|.| > {tolerance:e}) on a z1 row"
             ),
+            ControllerFault::OutsideModelDomain { what, value, limit } => write!(
+                f,
+                "state outside the model's domain: {what} = {value:e} is beyond the limit {limit:e}"
+            ),
             ControllerFault::NonFiniteInputMatrix { row, col, value } => {
                 write!(f, "B*(t, z)[{row}][{col}] = {value} is not finite")
             }
@@ -276,8 +307,21 @@ pub trait Controller<T: Real> {
     fn input_dim(&self) -> usize;
     /// The length of the controller's own state w (0 for memoryless laws).
     fn memory_dim(&self) -> usize;
-    /// Initial controller state for a run starting at `(t0, z0)` into `w0`.
+    /// Initial controller state for a run starting at `(t0, z0)` into `w0`. A pure query: it
+    /// changes nothing in the controller (so it may also be asked for a default memory at
+    /// sampled points, as `smc_control::lyapunov` does). To *start a run* use
+    /// [`Controller::start`], which also fixes what the law takes from the initial state.
     fn init_memory(&self, t0: T, z0: &[T], w0: &mut [T]);
+    /// Starts a run at `(t0, z0)`: fixes every constant the law takes from the run's initial
+    /// state — for the paper's surface `‖z1(0)‖` of eq. (9), through
+    /// [`SlidingSurface::reset_initial_state`] — and writes the initial memory into `w0`
+    /// ([`Controller::init_memory`]). `smc-sim` calls it at the start of every run, so a
+    /// controller reused from another initial state behaves exactly as one built for it.
+    /// `z0` must have length n and finite entries (the simulator checks). Default:
+    /// [`Controller::init_memory`] only (laws with nothing taken from z0); wrappers forward it.
+    fn start(&mut self, t0: T, z0: &[T], w0: &mut [T]) {
+        self.init_memory(t0, z0, w0);
+    }
     /// Evaluates the law at `(t, z, w)`: writes u, s and ẇ. Must not depend on anything but its
     /// arguments (RK stages are trial points).
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>);
@@ -332,6 +376,9 @@ mod boxed {
         }
         fn constant_input(&self) -> bool {
             (**self).constant_input()
+        }
+        fn domain_fault(&self, t: T, z: &[T]) -> Option<ControllerFault> {
+            (**self).domain_fault(t, z)
         }
     }
 
@@ -414,6 +461,9 @@ mod boxed {
         fn linear_part(&self, q: &mut [T]) {
             (**self).linear_part(q)
         }
+        fn reset_initial_state(&mut self, z0: &[T]) {
+            (**self).reset_initial_state(z0)
+        }
     }
 
     impl<T: Real, C: Controller<T> + ?Sized> Controller<T> for Box<C> {
@@ -431,6 +481,9 @@ mod boxed {
         }
         fn init_memory(&self, t0: T, z0: &[T], w0: &mut [T]) {
             (**self).init_memory(t0, z0, w0)
+        }
+        fn start(&mut self, t0: T, z0: &[T], w0: &mut [T]) {
+            (**self).start(t0, z0, w0)
         }
         fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
             (**self).compute(t, z, w, out)

@@ -14,6 +14,7 @@
 //! | [`design`] | the design analysis of `smc check` as a value ([`design::DesignReport`]) |
 //! | [`run`] | simulator options and one simulation with the scenario's integrator |
 //! | [`sweep`] | the Monte Carlo engine: seeded draws, `run_one`, summary statistics |
+//! | [`tune`] | gain design over Monte Carlo draws with the theorems as hard constraints |
 //!
 //! Module dependencies point one way: `spec ← validate ← build ← {design, sweep}`.
 //!
@@ -29,11 +30,13 @@
 
 pub mod build;
 pub mod design;
+pub mod expr;
 mod locate;
 pub mod raw;
 pub mod run;
 pub mod spec;
 pub mod sweep;
+pub mod tune;
 mod validate;
 
 #[cfg(test)]
@@ -114,14 +117,17 @@ pub fn override_t_final(sc: &mut Scenario, t: f64) -> Result<(), ScenarioError> 
     })
 }
 
-/// An error and its sources in one line, `"outer: inner: …"` (each cause once: a message that
-/// already ends with its source's text is not repeated).
+/// An error and its sources in one line, `"outer: inner: …"`, each cause once: a cause whose text
+/// the message so far already contains (an error that prints its source and also returns it) is
+/// skipped. The `smc` binary prints every error through this function.
 pub fn error_chain(e: &(dyn std::error::Error + 'static)) -> String {
     let mut out = e.to_string();
     let mut cur = e.source();
     while let Some(c) = cur {
         let text = c.to_string();
-        if !out.ends_with(&text) {
+        // A cause whose text a wrapper already quoted (anywhere, not only at the end) is not
+        // repeated: `smc` prints this chain for every error.
+        if !out.contains(&text) {
             out.push_str(": ");
             out.push_str(&text);
         }

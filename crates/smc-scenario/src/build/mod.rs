@@ -3,9 +3,13 @@
 //! name the scenario key responsible (exit code 2).
 
 mod assumptions;
+mod custom;
 pub mod typed;
 
 pub use assumptions::check_assumptions;
+pub use custom::{
+    check_custom, custom_spec, linearize, ExprDisturbance, ExprModel, LINEARIZATION_STEP,
+};
 
 use nalgebra::{DMatrix, Dim, Dyn};
 use smc_compare::{CompareError, MatrixKey, SmcNdo, SmcNdoParams, TsmcLmi, TsmcLmiParams};
@@ -14,7 +18,7 @@ use smc_control::{
     ReachingLaw, Saturation, SlidingModeController, SuperTwisting, UnitVectorSta,
 };
 use smc_core::{Controller, Disturbance, NominalModel, Plant, PlantInput, SlidingSurface};
-use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
+use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz, manipulator, quadrotor};
 use smc_plant::{
     ModelDims, NoDisturbance, PlantError, RegularFormModel, TimeScaled, UncertainPlant,
     ZeroNonlinearity,
@@ -104,8 +108,23 @@ pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError
         model.input_matrix(&mut b);
         (a, DMatrix::from_column_slice(n, m, &b))
     }
+    /// A mechanical plant `ż1 = z2`, `ż2 = a2(z) + B2(z) u` (z1 positions, z2 velocities):
+    /// `A*` has the exact z1 rows `[0 I]` and zero z2 rows (all of the z2 drift is the known
+    /// nonlinearity), `B*` is the model's value at its reference point `z = 0`. Theorem 1 and
+    /// Assumption 1 read only these: the z1 rows are what the sliding dynamics see.
+    fn mechanical<Mo: NominalModel<f64>>(model: &Mo) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (n, m) = (model.state_dim(), model.input_dim());
+        let k = n - m;
+        let a = DMatrix::from_fn(n, n, |i, j| if i < k && j == k + i { 1.0 } else { 0.0 });
+        let mut b = vec![0.0; n * m];
+        model.input_matrix(&mut b);
+        (a, DMatrix::from_column_slice(n, m, &b))
+    }
     let r = match &sc.plant {
         PlantSpec::External { .. } => return Err(external(sc)),
+        PlantSpec::Manipulator(p) => p.model().map(|x| mechanical(&x)),
+        PlantSpec::Quadrotor(p) => p.model().map(|x| mechanical(&x)),
+        PlantSpec::Custom(c) => return Ok(linearize(&ExprModel::new(sc, c, &c.params)?)),
         PlantSpec::Duffing(p) => p.model().map(|x| of(&x)),
         PlantSpec::Lorenz(p) => p.model().map(|x| of(&x)),
         PlantSpec::Chen(p) => p.model().map(|x| of(&x)),
@@ -177,11 +196,22 @@ pub fn build_plant_with(
 ) -> Result<Box<dyn Plant<f64>>, ScenarioError> {
     let k = match sc.uncertainty {
         UncertaintySpec::Paper { scale } => Some(scale),
-        UncertaintySpec::None => None,
+        // only with a custom plant (validation), which is built below
+        UncertaintySpec::None | UncertaintySpec::Expression { .. } => None,
     };
     let none = NoDisturbance { m: sc.m };
+    if let PlantSpec::Custom(c) = &sc.plant {
+        let model = ExprModel::new(sc, c, &c.truth_params)?;
+        let r = match &sc.uncertainty {
+            UncertaintySpec::Expression { d, scale } => {
+                compose(model, ExprDisturbance::new(sc, c, d, *scale)?, o)
+            }
+            _ => compose(model, none, o),
+        };
+        return r.map_err(|e| plant_err(sc, e));
+    }
     let r = match (&sc.plant, k) {
-        (PlantSpec::External { .. }, _) => return Err(external(sc)),
+        (PlantSpec::External { .. }, _) | (PlantSpec::Custom(_), _) => return Err(external(sc)),
         (PlantSpec::Duffing(p), Some(k)) => {
             let d = duffing_uncertainty(k);
             p.model().and_then(|m| compose(m, d.disturbance()?, o))
@@ -209,6 +239,18 @@ pub fn build_plant_with(
                 ..u
             };
             p.model().and_then(|m| compose(m, u.disturbance()?, o))
+        }
+        (PlantSpec::Manipulator(p), k) => {
+            let u = manipulator::ManipulatorUncertaintyParams::default().scaled(k.unwrap_or(0.0));
+            p.with_extra_payload(u.extra_payload)
+                .model()
+                .and_then(|m| compose(m, u.disturbance()?, o))
+        }
+        (PlantSpec::Quadrotor(p), k) => {
+            let u = quadrotor::QuadrotorUncertaintyParams::default().scaled(k.unwrap_or(0.0));
+            p.with_inertia_error(u.inertia_error)
+                .and_then(|p| p.model())
+                .and_then(|m| compose(m, u.disturbance()?, o))
         }
         (PlantSpec::Duffing(p), None) => p.model().and_then(|m| compose(m, none, o)),
         (PlantSpec::Lorenz(p), None) => p.model().and_then(|m| compose(m, none, o)),
@@ -239,10 +281,13 @@ pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, Scenario
     let m = sc.m;
     let r: Result<Box<dyn NominalModel<f64>>, PlantError> = match &sc.plant {
         PlantSpec::External { .. } => return Err(external(sc)),
+        PlantSpec::Custom(c) => return Ok(Box::new(ExprModel::new(sc, c, &c.params)?)),
         PlantSpec::Duffing(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Lorenz(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Chen(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::HyperRossler(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Manipulator(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Quadrotor(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Linear { a, b, nonlinearity } => match nonlinearity {
             Nonlinearity::None => {
                 matrix_model(a, b, ZeroNonlinearity { m }).map(|x| Box::new(x) as _)
