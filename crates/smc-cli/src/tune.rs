@@ -309,11 +309,23 @@ pub fn tune(path: &Path, out: &Path, opts: &TuneCliOptions) -> anyhow::Result<u8
         .into());
     };
     let best_rec = &outcome.history[best];
-    let pool = tune::pool(opts.threads)?;
     let spec = &tuner.spec;
-    // Held-out comparison: the file's own gains (unclamped) and the best candidate.
-    let start = tuner.assess(&spec.start(), spec.holdout_seed, spec.holdout_draws, &pool);
-    let tuned = tuner.assess(&best_rec.x, spec.holdout_seed, spec.holdout_draws, &pool);
+    // Held-out comparison: the file's own gains (unclamped) and the best candidate, certified
+    // and simulated on draws the optimiser never saw. The actuator limit is reported there,
+    // not enforced: it was a constraint on the tuning draws.
+    let held = |x: &[f64]| -> AssessResult {
+        let (sc, cert, _) = tuner.certify(x)?;
+        let ev = tune::evaluate(
+            &sc,
+            spec,
+            spec.holdout_seed,
+            spec.holdout_draws,
+            opts.threads,
+        );
+        Ok((cert, ev))
+    };
+    let start = held(&spec.start());
+    let tuned = held(&best_rec.x);
     let (_, best_cert, best_text) = tuner
         .certify(&best_rec.x)
         .map_err(|r| anyhow::anyhow!("the best candidate no longer certifies: {r}"))?;
@@ -345,11 +357,11 @@ pub fn tune(path: &Path, out: &Path, opts: &TuneCliOptions) -> anyhow::Result<u8
     }
     if !opts.quiet {
         let line = |name: &str, a: &AssessResult| match a {
-            Ok((_, _, e)) => format!(
-                "  {name}: held-out cost {:.6}, success {}/{}",
-                e.cost, e.successes, e.runs
+            Ok((_, e)) => format!(
+                "  {name}: held-out cost {:.6}, success {}/{}, max |u| {:.4}",
+                e.cost, e.successes, e.runs, e.max_abs_u
             ),
-            Err((r, _)) => format!("  {name}: infeasible ({r})"),
+            Err(r) => format!("  {name}: infeasible ({r})"),
         };
         eprintln!(
             "{}: {} candidates ({} replayed, {} infeasible), stopped by the {} budget; best #{} cost {:.6}\n{}\n{}\n  → {}",
@@ -371,8 +383,8 @@ pub fn tune(path: &Path, out: &Path, opts: &TuneCliOptions) -> anyhow::Result<u8
     Ok(0)
 }
 
-type AssessResult =
-    Result<(smc_scenario::Scenario, tune::Certificate, Evaluation), (String, Option<Evaluation>)>;
+/// A held-out assessment: the certificate and the evaluation, or why it does not certify.
+type AssessResult = Result<(tune::Certificate, Evaluation), String>;
 
 fn g(x: f64) -> String {
     smc_scenario::spec::num(x)
@@ -393,11 +405,10 @@ fn report(
     let _ = writeln!(r, "# smc tune: {}\n", t.scenario.name);
     let _ = writeln!(
         r,
-        "Scenario `{}`, law `{}`. {} candidates evaluated ({} replayed from the journal, {} infeasible), stopped by the {} budget. Optimiser: argmin particle swarm, {} particles, seed {}. Every candidate saw the same {} draws (master seed {}).\n",
+        "Scenario `{}`, law `{}`. {} candidates evaluated ({} infeasible), stopped by the {} budget. Optimiser: argmin particle swarm, {} particles, seed {}. Every candidate saw the same {} draws (master seed {}).\n",
         path.display(),
         t.scenario.controller.law(),
         o.history.len(),
-        o.replayed,
         o.history.iter().filter(|r| !r.feasible).count(),
         match o.stop {
             tune::Stop::Evaluations => "evaluation",
@@ -451,7 +462,7 @@ fn report(
     let mut costs = [None, None];
     for (k, (name, a)) in [("start", start), ("tuned", tuned)].into_iter().enumerate() {
         match a {
-            Ok((_, cert, e)) => {
+            Ok((cert, e)) => {
                 costs[k] = Some(e.cost);
                 let (lo, hi) = wilson(e.successes, e.runs, Z95);
                 let mut line = format!("| {name} | {} |", g(e.cost));
@@ -460,13 +471,21 @@ fn report(
                 }
                 let _ = write!(
                     line,
-                    " {}/{} = {:.4} | [{:.4}, {:.4}] | {} | yes{} |",
+                    " {}/{} = {:.4} | [{:.4}, {:.4}] | {}{} | yes{} |",
                     e.successes,
                     e.runs,
                     e.successes as f64 / e.runs.max(1) as f64,
                     lo,
                     hi,
                     g(e.max_abs_u),
+                    match spec.u_limit {
+                        Some(l) if e.max_abs_u > l => format!(
+                            " (above u_limit = {} on held-out draw {})",
+                            g(l),
+                            e.max_abs_u_draw
+                        ),
+                        _ => String::new(),
+                    },
                     cert.theorem1.map_or_else(String::new, |t| format!(
                         ": χ = {:.4}, η = {:.4}, θ = {:.4}, bound (24) {:.4} s",
                         t[0], t[1], t[2], t[3]
@@ -474,8 +493,8 @@ fn report(
                 );
                 let _ = writeln!(r, "{line}");
             }
-            Err((reason, _)) => {
-                let _ = writeln!(r, "| {name} | — | infeasible: {reason} |");
+            Err(reason) => {
+                let _ = writeln!(r, "| {name} | — | does not certify: {reason} |");
             }
         }
     }

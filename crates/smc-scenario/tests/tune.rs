@@ -88,13 +88,7 @@ control_energy = 0.02
 "#;
     let sc = smc_scenario::parse(Path::new("di.toml"), text).unwrap();
     let tuner = Tuner::new(sc).unwrap();
-    let pool = smc_scenario::tune::pool(1).unwrap();
-    let cost = |k: f64| {
-        tuner
-            .assess(&[k], 0, 1, &pool)
-            .map(|(_, _, e)| e.cost)
-            .unwrap()
-    };
+    let cost = |k: f64| tuner.assess(&[k], 0, 1, 1).map(|(_, _, e)| e.cost).unwrap();
     // Brute force on a grid of 0.01.
     let grid: Vec<f64> = (0..=980).map(|i| 0.2 + 0.01 * i as f64).collect();
     let (k_star, c_star) = grid
@@ -246,12 +240,11 @@ proptest! {
             s.insert("lambda[0][0]".into(), bounds(l00.0, l00.1));
         });
         let (o, _) = run(&t, 2, Vec::new());
-        let pool = smc_scenario::tune::pool(2).unwrap();
         for r in &o.history {
             for (v, x) in t.spec.variables.iter().zip(&r.x) {
                 prop_assert!(*x >= v.lo && *x <= v.hi, "{} = {x} outside [{}, {}]", v.key, v.lo, v.hi);
             }
-            let again = t.assess(&r.x, t.spec.draw_seed, t.spec.draws, &pool);
+            let again = t.assess(&r.x, t.spec.draw_seed, t.spec.draws, 2);
             prop_assert_eq!(r.feasible, again.is_ok(), "record {}: {}", r.index, r.reason);
             if !r.feasible {
                 prop_assert!(!r.reason.is_empty());
@@ -260,7 +253,7 @@ proptest! {
         if let Some(b) = o.best {
             let r = &o.history[b];
             prop_assert!(r.feasible);
-            let (sc, cert, ev) = t.assess(&r.x, t.spec.draw_seed, t.spec.draws, &pool).unwrap();
+            let (sc, cert, ev) = t.assess(&r.x, t.spec.draw_seed, t.spec.draws, 2).unwrap();
             let [chi, eta, theta, bound] = cert.theorem1.unwrap();
             prop_assert!(chi > 0.0 && eta > 0.0 && theta > 0.0 && bound.is_finite());
             let rep = smc_scenario::design::design_report(&sc).unwrap();

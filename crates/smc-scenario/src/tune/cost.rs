@@ -1,11 +1,12 @@
 //! The cost of a certified candidate over a fixed set of draws (common random numbers: draw
 //! `i` of master seed `S` is the same for every candidate, [`crate::sweep::draw`]).
 //!
-//! Draws are simulated in parallel on the caller's rayon pool and collected in index order;
-//! every sum is then taken sequentially in that order, so the cost is bit-identical for any
-//! thread count.
+//! Draws are simulated in parallel on scoped threads ([`std::thread::scope`]; each thread takes
+//! the next undone index) and collected in index order; every sum is then taken sequentially
+//! in that order, so the cost is bit-identical for any thread count.
 
-use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
 use crate::spec::Scenario;
 use crate::sweep::summary::quantile;
@@ -76,6 +77,7 @@ fn term_value(t: Term, row: &RunRow, cols: &Columns, t_final: f64, u_limit: f64)
         Term::ControlEnergy => get("control_energy"),
         Term::MaxAbsU => get("max_abs_u"),
         Term::UOverLimit => get("max_abs_u").map(|u| (u - u_limit).max(0.0)),
+        Term::FinalNormZ => get("final_norm_z"),
     };
     v.filter(|x| !x.is_nan()).unwrap_or(f64::INFINITY)
 }
@@ -137,33 +139,56 @@ pub fn cost_of(
     eval
 }
 
-/// Simulates draws `0..n` of master seed `seed` for a certified scenario on `pool` and returns
-/// the rows in index order.
-pub fn run_draws(
-    sc: &Scenario,
-    spec: &TuneSpec,
-    seed: u64,
-    n: u64,
-    pool: &rayon::ThreadPool,
-) -> Vec<RunRow> {
+/// The number of worker threads for `threads` (0: the available parallelism).
+pub fn worker_count(threads: usize) -> usize {
+    if threads == 0 {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    } else {
+        threads
+    }
+}
+
+/// Simulates draws `0..n` of master seed `seed` for a certified scenario on `threads` threads
+/// (0: the available parallelism) and returns the rows in index order.
+pub fn run_draws(sc: &Scenario, spec: &TuneSpec, seed: u64, n: u64, threads: usize) -> Vec<RunRow> {
     let cols = Columns::new(sc, &spec.sweep);
-    pool.install(|| {
-        (0..n)
-            .into_par_iter()
+    let workers = worker_count(threads).min(n.max(1) as usize);
+    if workers <= 1 {
+        return (0..n)
             .map(|i| guarded_run(sc, &spec.sweep, &cols, seed, i))
-            .collect()
-    })
+            .collect();
+    }
+    let next = AtomicU64::new(0);
+    let done: Mutex<Vec<RunRow>> = Mutex::new(Vec::with_capacity(n as usize));
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| {
+                let mut mine = Vec::new();
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= n {
+                        break;
+                    }
+                    mine.push(guarded_run(sc, &spec.sweep, &cols, seed, i));
+                }
+                // A poisoned lock only means another worker panicked outside `guarded_run`
+                // (it cannot: rows are plain data); keep the rows either way.
+                done.lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .extend(mine);
+            });
+        }
+    });
+    let mut rows = done
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    rows.sort_by_key(|r| r.index);
+    rows
 }
 
 /// [`run_draws`] then [`cost_of`].
-pub fn evaluate(
-    sc: &Scenario,
-    spec: &TuneSpec,
-    seed: u64,
-    n: u64,
-    pool: &rayon::ThreadPool,
-) -> Evaluation {
-    let rows = run_draws(sc, spec, seed, n, pool);
+pub fn evaluate(sc: &Scenario, spec: &TuneSpec, seed: u64, n: u64, threads: usize) -> Evaluation {
+    let rows = run_draws(sc, spec, seed, n, threads);
     let cols = Columns::new(sc, &spec.sweep);
     cost_of(
         &spec.cost,

@@ -16,7 +16,7 @@
 //!   candidate (common random numbers).
 //! * **Optimiser**: argmin's particle swarm, its generator seeded from `tune.seed`; the first
 //!   particle is the starting gains (candidate 0). Candidates are evaluated one after another,
-//!   the draws of one candidate in parallel on a rayon pool of the caller's size and reduced in
+//!   the draws of one candidate in parallel on the caller's number of threads and reduced in
 //!   index order: the history is identical for any thread count.
 //! * **Budget and resume**: at most `tune.max_evaluations` candidates and (optionally)
 //!   `tune.max_wall_seconds` of wall time. Every evaluated candidate is handed to a callback
@@ -153,7 +153,7 @@ pub enum TuneError {
 
 /// How a tuning run is executed (not part of what it computes).
 pub struct TuneOptions<'a> {
-    /// Threads of the rayon pool the draws run on (0: rayon's default).
+    /// Threads the draws of a candidate run on (0: the available parallelism).
     pub threads: usize,
     /// Records of an interrupted run of the same scenario, in index order, replayed without
     /// simulating.
@@ -223,16 +223,18 @@ impl Tuner {
     }
 
     /// Certifies `x` and evaluates it on draws `0..n` of master seed `seed` (the tuning draws
-    /// or the held-out ones). `Err(reason)` when infeasible (u_limit included).
+    /// or the held-out ones) on `threads` threads (0: the available parallelism).
+    /// `Err(reason)` when infeasible (u_limit included), with the evaluation when the
+    /// candidate was simulated.
     pub fn assess(
         &self,
         x: &[f64],
         seed: u64,
         n: u64,
-        pool: &rayon::ThreadPool,
+        threads: usize,
     ) -> Result<(Scenario, Certificate, Evaluation), (String, Option<Evaluation>)> {
         let (sc, cert, _) = self.certify(x).map_err(|r| (r, None))?;
-        let ev = evaluate(&sc, &self.spec, seed, n, pool);
+        let ev = evaluate(&sc, &self.spec, seed, n, threads);
         if let Some(limit) = self.spec.u_limit {
             if ev.max_abs_u > limit {
                 return Err((
@@ -249,11 +251,10 @@ impl Tuner {
 
     /// Runs the optimiser (see the module documentation).
     pub fn run(&self, opts: TuneOptions<'_>) -> Result<TuneOutcome, TuneError> {
-        let pool = pool(opts.threads)?;
         let spec = &self.spec;
         let inner = RefCell::new(Inner {
             tuner: self,
-            pool: &pool,
+            threads: opts.threads,
             history: Vec::new(),
             replay: opts.replay,
             seen: HashMap::new(),
@@ -320,14 +321,6 @@ impl Tuner {
     }
 }
 
-/// A rayon pool of `threads` threads (0: rayon's default).
-pub fn pool(threads: usize) -> Result<rayon::ThreadPool, TuneError> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| TuneError::Optimizer(format!("thread pool: {e}")))
-}
-
 enum Halt {
     Budget(Stop),
     Journal(u64),
@@ -335,7 +328,7 @@ enum Halt {
 
 struct Inner<'a, 'b> {
     tuner: &'a Tuner,
-    pool: &'a rayon::ThreadPool,
+    threads: usize,
     history: Vec<Record>,
     replay: Vec<Record>,
     /// Bit patterns of already evaluated candidates → their position in `history` (a swarm
@@ -417,7 +410,10 @@ impl Inner<'_, '_> {
                 ..prev.clone()
             }
         } else {
-            match self.tuner.assess(x, spec.draw_seed, spec.draws, self.pool) {
+            match self
+                .tuner
+                .assess(x, spec.draw_seed, spec.draws, self.threads)
+            {
                 Ok((_, _, ev)) => Record {
                     index,
                     x: x.to_vec(),

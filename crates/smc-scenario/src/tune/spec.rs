@@ -118,11 +118,13 @@ pub enum Term {
     MaxAbsU,
     /// max(0, max|u| − u_limit) (needs `tune.u_limit`).
     UOverLimit,
+    /// ‖z(T)‖ at the end of the horizon (the residual of a practically sliding loop).
+    FinalNormZ,
 }
 
 impl Term {
     /// Every term with its `[tune.cost]` key.
-    pub const ALL: [(&'static str, Term); 8] = [
+    pub const ALL: [(&'static str, Term); 9] = [
         ("itae", Term::Itae),
         ("iae", Term::Iae),
         ("ise", Term::Ise),
@@ -131,6 +133,7 @@ impl Term {
         ("control_energy", Term::ControlEnergy),
         ("max_abs_u", Term::MaxAbsU),
         ("u_over_limit", Term::UOverLimit),
+        ("final_norm_z", Term::FinalNormZ),
     ];
     /// The `[tune.cost]` key.
     pub fn key(self) -> &'static str {
@@ -391,7 +394,7 @@ fn cost_spec(
     let Some(table) = table else {
         return Err(sc.source.invalid(
             "tune",
-            "missing table [tune.cost]: give at least one weighted term (e.g. itae = 1.0); terms: itae, iae, ise, convergence_time, total_variation_u, control_energy, max_abs_u, u_over_limit, failure_rate",
+            "missing table [tune.cost]: give at least one weighted term (e.g. itae = 1.0); terms: itae, iae, ise, convergence_time, total_variation_u, control_energy, max_abs_u, u_over_limit, final_norm_z, failure_rate",
         ));
     };
     let mut statistic = Statistic::Mean;
