@@ -3,8 +3,13 @@
 //! name the scenario key responsible (exit code 2).
 
 mod assumptions;
+mod custom;
+pub mod typed;
 
 pub use assumptions::check_assumptions;
+pub use custom::{
+    check_custom, custom_spec, linearize, ExprDisturbance, ExprModel, LINEARIZATION_STEP,
+};
 
 use nalgebra::{DMatrix, Dim, Dyn};
 use smc_compare::{CompareError, MatrixKey, SmcNdo, SmcNdoParams, TsmcLmi, TsmcLmiParams};
@@ -13,7 +18,7 @@ use smc_control::{
     ReachingLaw, Saturation, SlidingModeController, SuperTwisting, UnitVectorSta,
 };
 use smc_core::{Controller, Disturbance, NominalModel, Plant, PlantInput, SlidingSurface};
-use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
+use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz, manipulator, quadrotor};
 use smc_plant::{
     ModelDims, NoDisturbance, PlantError, RegularFormModel, TimeScaled, UncertainPlant,
     ZeroNonlinearity,
@@ -103,8 +108,23 @@ pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError
         model.input_matrix(&mut b);
         (a, DMatrix::from_column_slice(n, m, &b))
     }
+    /// A mechanical plant `ż1 = z2`, `ż2 = a2(z) + B2(z) u` (z1 positions, z2 velocities):
+    /// `A*` has the exact z1 rows `[0 I]` and zero z2 rows (all of the z2 drift is the known
+    /// nonlinearity), `B*` is the model's value at its reference point `z = 0`. Theorem 1 and
+    /// Assumption 1 read only these: the z1 rows are what the sliding dynamics see.
+    fn mechanical<Mo: NominalModel<f64>>(model: &Mo) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (n, m) = (model.state_dim(), model.input_dim());
+        let k = n - m;
+        let a = DMatrix::from_fn(n, n, |i, j| if i < k && j == k + i { 1.0 } else { 0.0 });
+        let mut b = vec![0.0; n * m];
+        model.input_matrix(&mut b);
+        (a, DMatrix::from_column_slice(n, m, &b))
+    }
     let r = match &sc.plant {
         PlantSpec::External { .. } => return Err(external(sc)),
+        PlantSpec::Manipulator(p) => p.model().map(|x| mechanical(&x)),
+        PlantSpec::Quadrotor(p) => p.model().map(|x| mechanical(&x)),
+        PlantSpec::Custom(c) => return Ok(linearize(&ExprModel::new(sc, c, &c.params)?)),
         PlantSpec::Duffing(p) => p.model().map(|x| of(&x)),
         PlantSpec::Lorenz(p) => p.model().map(|x| of(&x)),
         PlantSpec::Chen(p) => p.model().map(|x| of(&x)),
@@ -138,6 +158,31 @@ where
     })
 }
 
+/// The paper's Lorenz uncertainty (Section IV-B) with amplitude and input gain scaled by `k`
+/// (`uncertainty.scale`).
+pub(crate) fn lorenz_uncertainty(k: f64) -> lorenz::LorenzUncertaintyParams {
+    let d = lorenz::LorenzUncertaintyParams::default();
+    let g = d.input_gain;
+    lorenz::LorenzUncertaintyParams {
+        scale: k * d.scale,
+        input_gain: [[k * g[0][0], k * g[0][1]], [k * g[1][0], k * g[1][1]]],
+        ..d
+    }
+}
+
+/// The paper's Duffing uncertainty (Section IV-A) with its gains scaled by `k`
+/// (`uncertainty.scale`).
+pub(crate) fn duffing_uncertainty(k: f64) -> duffing::DuffingUncertaintyParams {
+    let d = duffing::DuffingUncertaintyParams::default();
+    duffing::DuffingUncertaintyParams {
+        amplitude: k * d.amplitude,
+        sin_gain: k * d.sin_gain,
+        product_gain: k * d.product_gain,
+        input_gain: k * d.input_gain,
+        ..d
+    }
+}
+
 /// The truth plant of the scenario: `smc_plant`'s model of the named system (or
 /// [`RegularFormModel`] for matrices) plus the chosen uncertainty (eq. 5).
 pub fn build_plant(sc: &Scenario) -> Result<Box<dyn Plant<f64>>, ScenarioError> {
@@ -151,30 +196,28 @@ pub fn build_plant_with(
 ) -> Result<Box<dyn Plant<f64>>, ScenarioError> {
     let k = match sc.uncertainty {
         UncertaintySpec::Paper { scale } => Some(scale),
-        UncertaintySpec::None => None,
+        // only with a custom plant (validation), which is built below
+        UncertaintySpec::None | UncertaintySpec::Expression { .. } => None,
     };
     let none = NoDisturbance { m: sc.m };
+    if let PlantSpec::Custom(c) = &sc.plant {
+        let model = ExprModel::new(sc, c, &c.truth_params)?;
+        let r = match &sc.uncertainty {
+            UncertaintySpec::Expression { d, scale } => {
+                compose(model, ExprDisturbance::new(sc, c, d, *scale)?, o)
+            }
+            _ => compose(model, none, o),
+        };
+        return r.map_err(|e| plant_err(sc, e));
+    }
     let r = match (&sc.plant, k) {
-        (PlantSpec::External { .. }, _) => return Err(external(sc)),
+        (PlantSpec::External { .. }, _) | (PlantSpec::Custom(_), _) => return Err(external(sc)),
         (PlantSpec::Duffing(p), Some(k)) => {
-            let d = duffing::DuffingUncertaintyParams::default();
-            let d = duffing::DuffingUncertaintyParams {
-                amplitude: k * d.amplitude,
-                sin_gain: k * d.sin_gain,
-                product_gain: k * d.product_gain,
-                input_gain: k * d.input_gain,
-                ..d
-            };
+            let d = duffing_uncertainty(k);
             p.model().and_then(|m| compose(m, d.disturbance()?, o))
         }
         (PlantSpec::Lorenz(p), Some(k)) => {
-            let d = lorenz::LorenzUncertaintyParams::default();
-            let g = d.input_gain;
-            let d = lorenz::LorenzUncertaintyParams {
-                scale: k * d.scale,
-                input_gain: [[k * g[0][0], k * g[0][1]], [k * g[1][0], k * g[1][1]]],
-                ..d
-            };
+            let d = lorenz_uncertainty(k);
             p.model().and_then(|m| compose(m, d.disturbance()?, o))
         }
         (PlantSpec::Chen(p), Some(k)) => {
@@ -196,6 +239,18 @@ pub fn build_plant_with(
                 ..u
             };
             p.model().and_then(|m| compose(m, u.disturbance()?, o))
+        }
+        (PlantSpec::Manipulator(p), k) => {
+            let u = manipulator::ManipulatorUncertaintyParams::default().scaled(k.unwrap_or(0.0));
+            p.with_extra_payload(u.extra_payload)
+                .model()
+                .and_then(|m| compose(m, u.disturbance()?, o))
+        }
+        (PlantSpec::Quadrotor(p), k) => {
+            let u = quadrotor::QuadrotorUncertaintyParams::default().scaled(k.unwrap_or(0.0));
+            p.with_inertia_error(u.inertia_error)
+                .and_then(|p| p.model())
+                .and_then(|m| compose(m, u.disturbance()?, o))
         }
         (PlantSpec::Duffing(p), None) => p.model().and_then(|m| compose(m, none, o)),
         (PlantSpec::Lorenz(p), None) => p.model().and_then(|m| compose(m, none, o)),
@@ -226,10 +281,13 @@ pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, Scenario
     let m = sc.m;
     let r: Result<Box<dyn NominalModel<f64>>, PlantError> = match &sc.plant {
         PlantSpec::External { .. } => return Err(external(sc)),
+        PlantSpec::Custom(c) => return Ok(Box::new(ExprModel::new(sc, c, &c.params)?)),
         PlantSpec::Duffing(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Lorenz(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Chen(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::HyperRossler(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Manipulator(p) => p.model().map(|x| Box::new(x) as _),
+        PlantSpec::Quadrotor(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Linear { a, b, nonlinearity } => match nonlinearity {
             Nonlinearity::None => {
                 matrix_model(a, b, ZeroNonlinearity { m }).map(|x| Box::new(x) as _)
@@ -390,6 +448,12 @@ pub fn build_smc_on(
 ) -> Result<DynSmc, ScenarioError> {
     let surface = build_surface(sc)?;
     let law = build_law(sc)?;
+    let options = controller_options(sc);
+    DynSmc::with_options(surface, model, law, options).map_err(|e| control_err(sc, e))
+}
+
+/// The controller options of the scenario: the actuator's saturation and anti-windup.
+pub fn controller_options(sc: &Scenario) -> ControllerOptions {
     let mut options = ControllerOptions::default();
     if let Some(a) = &sc.actuator {
         options.saturation = Some(Saturation {
@@ -402,7 +466,7 @@ pub fn build_smc_on(
             freeze_adaptation: a.freeze_adaptation,
         });
     }
-    DynSmc::with_options(surface, model, law, options).map_err(|e| control_err(sc, e))
+    options
 }
 
 /// A comparison-law construction error at the most precise key, from the error's structured
