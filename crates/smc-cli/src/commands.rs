@@ -41,7 +41,8 @@ pub fn run(
     let opts = smc_scenario::run::sim_options(&sc);
     let outcome = run::simulate(&sc, built.plant, built.controller, &opts, &mut progress)?;
     let metrics = RunSummary::new(&sc, law, &outcome);
-    let data = crate::output::Trajectory::new(law, outcome.record);
+    let data =
+        crate::output::Trajectory::new(law, outcome.record).with_transform(sc.plant.transform());
     if !outcome.stop.is_completed() {
         // The staging directory is dropped (deleted): nothing that looks finished is left.
         anyhow::bail!(

@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 use serde::Serialize;
-use smc_scenario::spec::csv_num;
+use smc_scenario::spec::{csv_num, RegularTransform};
 use smc_sim::Record;
 
 /// Name of the marker file that identifies a directory written by `smc`.
@@ -419,6 +419,9 @@ pub struct Trajectory {
     pub label: String,
     /// The record on the output grid.
     pub record: Record,
+    /// The regular-form transform of a `system = "linear"` plant given outside regular form:
+    /// `trajectory.csv` then ends with the file's coordinates x1…xn = T⁻¹ z (eq. 4).
+    pub transform: Option<RegularTransform>,
 }
 
 impl Trajectory {
@@ -427,7 +430,13 @@ impl Trajectory {
         Self {
             label: label.to_string(),
             record,
+            transform: None,
         }
+    }
+    /// Adds the columns x = T⁻¹ z of `transform` (None: no x columns, z = x).
+    pub fn with_transform(mut self, transform: Option<&RegularTransform>) -> Self {
+        self.transform = transform.cloned();
+        self
     }
     /// n.
     pub fn n(&self) -> usize {
@@ -473,6 +482,9 @@ impl Trajectory {
         h.extend((1..=self.m()).map(|i| format!("u{i}")));
         h.extend((1..=self.m()).map(|i| format!("s{i}")));
         h.extend((0..self.record.memory_dim()).map(|i| self.record.memory_name(i)));
+        if self.transform.is_some() {
+            h.extend((1..=self.n()).map(|i| format!("x{i}")));
+        }
         h
     }
 }
@@ -486,10 +498,14 @@ pub fn write_csv(path: &Path, run: &Trajectory) -> Result<(), OutputError> {
     let mut line = run.header().join(",");
     line.push('\n');
     w.write_all(line.as_bytes()).map_err(io_err(path))?;
+    let mut x = vec![0.0; if run.transform.is_some() { run.n() } else { 0 }];
     for k in 0..run.len() {
         line.clear();
         line.push_str(&csv_num(rec.t(k)));
-        let rows: [&[f64]; 4] = [rec.z(k), rec.u(k), rec.s(k), rec.w(k)];
+        if let Some(t) = &run.transform {
+            t.z_to_x(rec.z(k), &mut x);
+        }
+        let rows: [&[f64]; 5] = [rec.z(k), rec.u(k), rec.s(k), rec.w(k), &x];
         for x in rows.iter().flat_map(|r| r.iter()) {
             line.push(',');
             line.push_str(&csv_num(*x));

@@ -181,7 +181,35 @@ fn check_run_output(sc: &Scenario, out: &Path, t_final: f64, converge: bool) -> 
             csv.header
         ));
     }
-    let memory = &csv.header[want.len()..];
+    let mut memory = &csv.header[want.len()..];
+    // A plant given outside regular form ends with the file's coordinates x1…xn = T⁻¹ z.
+    if let Some(tr) = sc.plant.transform() {
+        let xs = names("x", n);
+        if memory.len() < n || memory[memory.len() - n..] != xs[..] {
+            return Err(format!(
+                "CSV header {:?} does not end with {xs:?}",
+                csv.header
+            ));
+        }
+        memory = &memory[..memory.len() - n];
+        // z = T x with the forward T (the writer used T⁻¹), row by row.
+        let (z, x) = (csv.cols("z", n), csv.cols("x", n));
+        for k in 0..csv.rows.len() {
+            let xk: Vec<f64> = x.iter().map(|c| c[k]).collect();
+            let mut tz = vec![0.0; n];
+            tr.x_to_z(&xk, &mut tz);
+            let scale = 1.0 + xk.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for i in 0..n {
+                if (tz[i] - z[i][k]).abs() > 1e-13 * scale {
+                    return Err(format!(
+                        "row {k}: T x = {tz:?} but z{} = {}",
+                        i + 1,
+                        z[i][k]
+                    ));
+                }
+            }
+        }
+    }
     if let Some(mem) = expected_memory(law, m) {
         if memory != &mem[..] {
             return Err(format!(
@@ -1038,4 +1066,153 @@ fn causes_are_printed_once() {
     assert_eq!(code(&o), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
     assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+}
+
+/// Issue 15, any (A, B): a plant whose B is not [0; B2] runs in z = T x and `trajectory.csv`
+/// ends with x = T⁻¹ z. On A = [[0, 1], [0, 0]], B = [1; 1] the transform is known by hand
+/// (T1 = [1, −1]/√2, T2 = [1, 1]/2, T⁻¹ = [[1/√2, 1], [−1/√2, 1]]), so the x columns are
+/// checked against that closed form and x(0) against the file's `initial_state_x`.
+#[test]
+fn general_form_plant_writes_x_columns_equal_to_t_inverse_z() {
+    let tmp = Scratch::new("general-form");
+    let f = tmp.join("hand.toml");
+    std::fs::write(
+        &f,
+        "[plant]\nsystem = \"linear\"\na = [[0.0, 1.0], [0.0, 0.0]]\nb = [[1.0], [1.0]]\n\
+         [surface]\nkind = \"linear\"\nupsilon = [[1.0]]\n\
+         [controller]\nlaw = \"smc-sat\"\nk = 2.0\nphi = 0.01\n\
+         [simulation]\nt_final = 1.0\ninitial_state_x = [2.0, -1.0]\n",
+    )
+    .unwrap();
+    let out = tmp.join("hand");
+    let o = smc_s(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-figures",
+    ]);
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let csv = Csv::read(&out.join("trajectory.csv")).unwrap();
+    assert_eq!(csv.header, ["t", "z1", "z2", "u1", "s1", "x1", "x2"]);
+    let r = std::f64::consts::FRAC_1_SQRT_2;
+    let (z, x) = (csv.cols("z", 2), csv.cols("x", 2));
+    for k in 0..csv.rows.len() {
+        let want = [r * z[0][k] + z[1][k], -r * z[0][k] + z[1][k]];
+        for i in 0..2 {
+            let tol = 1e-15 * (1.0 + want[i].abs());
+            assert!(
+                (x[i][k] - want[i]).abs() <= tol,
+                "row {k}: x{} = {} vs {}",
+                i + 1,
+                x[i][k],
+                want[i]
+            );
+        }
+    }
+    assert!(
+        (x[0][0] - 2.0).abs() < 1e-15 && (x[1][0] + 1.0).abs() < 1e-15,
+        "x(0) = {}, {}",
+        x[0][0],
+        x[1][0]
+    );
+    // z(0) = T x(0) = [3/√2, 1/2]
+    assert!((z[0][0] - 3.0 * r).abs() < 1e-15 && (z[1][0] - 0.5).abs() < 1e-15);
+}
+
+/// The shipped general-form example: the x columns obey the file's own equation
+/// ẋ = A x + B u (f = 0, d = 0), checked with the trapezoid rule on the output grid:
+/// x(t+Δ) − x(t) = ∫ (A x + B u) dt, whose quadrature error is O(Δ³ ẍ) per step.
+#[test]
+fn general_form_example_x_columns_solve_the_files_equation() {
+    let f = common::scenario_dir().join("linear-general-form.toml");
+    let sc = scenario::load(&f).unwrap();
+    let tr = sc
+        .plant
+        .transform()
+        .expect("the example is outside regular form")
+        .clone();
+    let tmp = Scratch::new("general-form-ode");
+    let out = tmp.join("run");
+    let o = smc_s(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-figures",
+        "--t-final",
+        "2",
+    ]);
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let csv = Csv::read(&out.join("trajectory.csv")).unwrap();
+    let (n, m) = (sc.n, sc.m);
+    let (t, x, u) = (csv.col("t").unwrap(), csv.cols("x", n), csv.cols("u", m));
+    let worst_residual = |x: &[Vec<f64>]| -> f64 {
+        let rhs = |k: usize| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    (0..n).map(|j| tr.a_x.get(i, j) * x[j][k]).sum::<f64>()
+                        + (0..m).map(|j| tr.b_x.get(i, j) * u[j][k]).sum::<f64>()
+                })
+                .collect()
+        };
+        let mut worst = 0.0f64;
+        for k in 0..t.len() - 1 {
+            let (f0, f1, dt) = (rhs(k), rhs(k + 1), t[k + 1] - t[k]);
+            for i in 0..n {
+                let res = x[i][k + 1] - x[i][k] - 0.5 * dt * (f0[i] + f1[i]);
+                worst = worst.max(res.abs());
+            }
+        }
+        worst
+    };
+    let (good, wrong) = (worst_residual(&x), worst_residual(&csv.cols("z", n)));
+    // Measured: 1.2e-5 for the x columns (the trapezoid's own error, largest at the reaching
+    // kink t ≈ 0.53 s where u̇ jumps with sign(s)); 1.8e-2 for the z columns read as x (a
+    // missing or wrong transform). The bound lies between the two with a decade each side.
+    assert!(good < 1e-4, "x columns: trapezoid residual {good:e}");
+    assert!(
+        wrong > 1e-3,
+        "z columns read as x should not solve ẋ = A x + B u: {wrong:e}"
+    );
+    assert!(
+        x[0][0] == 1.0 || (x[0][0] - 1.0).abs() < 1e-15,
+        "x1(0) = {}",
+        x[0][0]
+    );
+}
+
+/// `smc check` on the general-form example prints T, T⁻¹, A*, B* and the assumption checks
+/// in both coordinates.
+#[test]
+fn check_prints_the_regular_form_transform_and_both_coordinates() {
+    let f = common::scenario_dir().join("linear-general-form.toml");
+    let o = smc_s(&["check", f.to_str().unwrap()]);
+    let out = stdout(&o);
+    assert_eq!(code(&o), Some(0), "{out}{}", stderr(&o));
+    for want in [
+        "Regular-form transform z = T x",
+        "    T = [[",
+        "    T⁻¹ = [[",
+        "A* = T A T⁻¹ = [[",
+        "B* = T B = [[0.0, 0.0],",
+        "(A, B) completely controllable (x coordinates)",
+        "(A, B) completely controllable (z coordinates)",
+        "rank B = 2 (x coordinates)",
+        "rank B = 2 (z coordinates)",
+        "C = Υ T1 + T2",
+        "χ = 4.0000",
+    ] {
+        assert!(out.contains(want), "missing {want:?} in\n{out}");
+    }
+    // The paper examples (B already [0; I]) print no transform.
+    let d = common::scenario_dir();
+    let o = smc_s(&["check", d.join("linear-paper-asta.toml").to_str().unwrap()]);
+    assert!(
+        !stdout(&o).contains("Regular-form transform"),
+        "{}",
+        stdout(&o)
+    );
 }

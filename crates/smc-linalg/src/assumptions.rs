@@ -123,7 +123,12 @@ pub(crate) fn balance_pair(
                 changed = true;
             }
         }
-        // states: Osborne step, column of Ã against the row of [Ã B̃] (diagonal ignored)
+        // states: Osborne step, column of Ã against the row of [Ã B̃] (diagonal ignored).
+        // A column or row whose off-diagonal part is at the rounding level of Ã (≤ ε‖Ã‖_F) is
+        // treated as zero: a computed matrix such as A* = T A T⁻¹ carries ~1e-16 noise where
+        // the exact one has zeros, and balancing against that noise would scale its state by
+        // up to 2^±MAX_SCALE_EXPONENT and turn a controllable mode into a false failure.
+        let floor = f64::EPSILON * a_s.norm();
         for i in 0..n {
             let mut c2 = 0.0;
             let mut r2 = 0.0;
@@ -135,7 +140,7 @@ pub(crate) fn balance_pair(
                 r2 += b_s[(i, k)] * b_s[(i, k)];
             }
             let (c, r) = (c2.sqrt(), r2.sqrt());
-            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+            if c <= floor || r <= floor || !c.is_finite() || !r.is_finite() {
                 continue;
             }
             // f = 2^e with f² ≈ r / c

@@ -146,3 +146,41 @@ proptest! {
         prop_assert!((bad[0].eigenvalue.re - lam).abs() < 1e-6 * (1.0 + lam.abs()), "{}", r);
     }
 }
+
+/// The linearised cart-pole ẋ = A x + B u (states cart position, velocity, pole angle, rate;
+/// M = 1 kg, m = 0.1 kg, l = 0.5 m, g = 9.81 m/s²): controllable (Kalman matrix by hand:
+/// B = [0, 1, 0, −2], AB = [1, 0, −2, 0], A²B = [0, 1.962, 0, −43.164], A³B = [1.962, 0,
+/// −43.164, 0], rank 4), with B outside regular form.
+fn cart_pole() -> (DMatrix<f64>, DMatrix<f64>) {
+    (
+        dmatrix![0.0, 1.0, 0.0, 0.0; 0.0, 0.0, -0.981, 0.0; 0.0, 0.0, 0.0, 1.0; 0.0, 0.0, 21.582, 0.0],
+        dmatrix![0.0; 1.0; 0.0; -2.0],
+    )
+}
+
+#[test]
+fn rounding_noise_in_a_computed_regular_form_keeps_the_verdict() {
+    let (a, b) = cart_pole();
+    assert!(controllability(&a, &b, Tolerance::Auto)
+        .unwrap()
+        .is_controllable());
+    // A* = T A T⁻¹ has ~1e-16 where the exact A* has zeros (its first column is zero up to
+    // rounding); balancing against that noise once scaled z1 by 2^28 and reported the double
+    // eigenvalue 0 as uncontrollable (σ_min 7.6e-9).
+    let rf = RegularForm::new(&a, &b).unwrap();
+    let col0: f64 = rf.a_star().column(0).norm();
+    assert!(
+        col0 > 0.0 && col0 < 1e-14,
+        "the test needs a noise column, got {col0:e}"
+    );
+    let r = controllability(rf.a_star(), rf.b_star(), Tolerance::Auto).unwrap();
+    assert!(r.is_controllable(), "{r}");
+    assert!(r.scaling.spread() < 2f64.powi(8), "{}", r.scaling);
+    for md in &r.modes {
+        assert!(md.sigma_min > 1e-3, "{r}");
+    }
+    // the same pair with the noise flushed to exact zeros gets the same scaling
+    let clean = rf.a_star().map(|x| if x.abs() < 1e-14 { 0.0 } else { x });
+    let r0 = controllability(&clean, rf.b_star(), Tolerance::Auto).unwrap();
+    assert_eq!(r0.scaling, r.scaling);
+}

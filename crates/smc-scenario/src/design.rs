@@ -7,7 +7,7 @@ use smc_linalg::{controllability, input_rank, Tolerance};
 use smc_surface::theorem1::{self, Theorem1Report};
 
 use crate::build::{self, dmat, pair};
-use crate::spec::{ControllerSpec, Scenario, ScenarioError, SurfaceSpec};
+use crate::spec::{ControllerSpec, Mat, RegularTransform, Scenario, ScenarioError, SurfaceSpec};
 
 /// Relative asymmetry below which Theorem 1's matrices count as symmetric.
 pub const SYMMETRY_TOL: f64 = 1e-9;
@@ -96,7 +96,17 @@ pub fn design_report(sc: &Scenario) -> Result<DesignReport, ScenarioError> {
         sc.m
     );
     let (a, b) = pair(sc)?;
-    let mut sections = assumptions(sc, &a, &b)?;
+    let mut sections = match sc.plant.transform() {
+        Some(t) => {
+            let mut s = transform_section(t, &a, &b);
+            if let Some(u) = sc.surface.upsilon() {
+                surface_in_x(&mut s, t, u);
+            }
+            vec![s]
+        }
+        None => Vec::new(),
+    };
+    sections.extend(assumptions(sc, &a, &b)?);
 
     let what = if matches!(sc.controller, ControllerSpec::TsmcLmi { .. }) {
         "GB*"
@@ -128,6 +138,87 @@ pub fn design_report(sc: &Scenario) -> Result<DesignReport, ScenarioError> {
     })
 }
 
+/// A matrix as indented lines of rows (shortest round-trip numbers, so they can be copied
+/// back into a file).
+fn matrix_lines(s: &mut Section, name: &str, m: &Mat) {
+    for i in 0..m.rows {
+        let row: Vec<String> = (0..m.cols).map(|j| format!("{:?}", m.get(i, j))).collect();
+        let lead = if i == 0 {
+            format!("{name} = [")
+        } else {
+            " ".repeat(name.chars().count() + 4)
+        };
+        let end = if i + 1 == m.rows { "]" } else { "," };
+        s.info(format!("    {lead}[{}]{end}", row.join(", ")));
+    }
+}
+
+fn to_mat(m: &nalgebra::DMatrix<f64>) -> Mat {
+    Mat {
+        rows: m.nrows(),
+        cols: m.ncols(),
+        data: (0..m.nrows())
+            .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+            .collect(),
+    }
+}
+
+/// The transform of a `system = "linear"` plant given outside regular form: T, T⁻¹, A*, B*
+/// and the accuracy of the computed transform.
+fn transform_section(
+    t: &RegularTransform,
+    a_star: &nalgebra::DMatrix<f64>,
+    b_star: &nalgebra::DMatrix<f64>,
+) -> Section {
+    let mut s = Section::new(
+        "Regular-form transform z = T x (eq. 4–8): the file's B is not [0; B2], the run is in z",
+    );
+    s.info(
+        "    T = [T1; T2], T1 B = 0 (orthonormal rows), T2 = (BᵀB)⁻¹Bᵀ; x = T⁻¹ z, T⁻¹ = [T1ᵀ B]",
+    );
+    matrix_lines(&mut s, "T", &t.t);
+    matrix_lines(&mut s, "T⁻¹", &t.t_inv);
+    matrix_lines(&mut s, "A* = T A T⁻¹", &to_mat(a_star));
+    matrix_lines(&mut s, "B* = T B", &to_mat(b_star));
+    s.info(format!(
+        "    ‖T B − [0; I]‖_F = {:.3e}, ‖T T⁻¹ − I‖_F = {:.3e}",
+        t.structure_residual, t.inverse_residual
+    ));
+    s.cond(
+        t.input_condition <= smc_linalg::REGULAR_FORM_CONDITION_LIMIT,
+        format!(
+            "cond₂(B) = {:.6e} ≤ {:.3e}: T accurate to about ε·cond(B) = {:.1e}",
+            t.input_condition,
+            smc_linalg::REGULAR_FORM_CONDITION_LIMIT,
+            f64::EPSILON * t.input_condition
+        ),
+    );
+    s.info("    the surface ([surface] upsilon, lambda, gamma) acts on z1 = T1 x, z2 = T2 x (docs/scenarios.md)");
+    s
+}
+
+/// The linear part Q z = Υ z1 + z2 of the surface read in x: C = Q T = Υ T1 + T2 (m×n).
+fn surface_in_x(s: &mut Section, t: &RegularTransform, upsilon: &Mat) {
+    let (n, m) = (t.t.rows, upsilon.rows);
+    let k = n - m;
+    let mut c = Mat {
+        rows: m,
+        cols: n,
+        data: vec![0.0; m * n],
+    };
+    for i in 0..m {
+        for j in 0..n {
+            let mut acc = t.t.get(k + i, j);
+            for l in 0..k {
+                acc += upsilon.get(i, l) * t.t.get(l, j);
+            }
+            c.data[i * n + j] = acc;
+        }
+    }
+    s.info("    linear part of the surface in x: Q z = [Υ I] T x = C x with C = Υ T1 + T2:");
+    matrix_lines(s, "C", &c);
+}
+
 fn assumptions(
     sc: &Scenario,
     a: &nalgebra::DMatrix<f64>,
@@ -135,16 +226,45 @@ fn assumptions(
 ) -> Result<Vec<Section>, ScenarioError> {
     let lin = |e: smc_linalg::LinalgError| sc.source.rejected("plant", e);
     let mut s1 = Section::new("Assumption 1 (controllability of (A, B), PBH test per eigenvalue)");
+    let mut s2 = Section::new("Assumption 2 (rank B = m)");
+    if let Some(t) = sc.plant.transform() {
+        // The file's coordinates first; the z lines below are the same checks on (A*, B*).
+        let (ax, bx) = (dmat(&t.a_x), dmat(&t.b_x));
+        let ctrb = controllability(&ax, &bx, Tolerance::Auto).map_err(lin)?;
+        s1.info("    in x (the file's A, B):");
+        for line in ctrb.summary().lines() {
+            s1.info(format!("    {line}"));
+        }
+        s1.cond(
+            ctrb.is_controllable(),
+            "(A, B) completely controllable (x coordinates)",
+        );
+        let rank = input_rank(&bx, Tolerance::Auto).map_err(lin)?;
+        s2.info(format!("    in x: {rank}"));
+        s2.cond(
+            rank.is_full_rank(),
+            format!("rank B = {} (x coordinates)", sc.m),
+        );
+        s1.info("    in z (A*, B*):");
+        s2.info("    in z (B* = [0; I]):");
+    }
     let ctrb = controllability(a, b, Tolerance::Auto).map_err(lin)?;
     for line in ctrb.summary().lines() {
         s1.info(format!("    {line}"));
     }
-    s1.cond(ctrb.is_controllable(), "(A, B) completely controllable");
+    let zc = if sc.plant.transform().is_some() {
+        " (z coordinates)"
+    } else {
+        ""
+    };
+    s1.cond(
+        ctrb.is_controllable(),
+        format!("(A, B) completely controllable{zc}"),
+    );
 
-    let mut s2 = Section::new("Assumption 2 (rank B = m)");
     let rank = input_rank(b, Tolerance::Auto).map_err(lin)?;
     s2.info(format!("    {rank}"));
-    s2.cond(rank.is_full_rank(), format!("rank B = {}", sc.m));
+    s2.cond(rank.is_full_rank(), format!("rank B = {}{zc}", sc.m));
     let sv = b.singular_values();
     let (hi, lo) = (sv.max(), sv.min());
     let cond = if lo > 0.0 { hi / lo } else { f64::INFINITY };
@@ -157,10 +277,17 @@ fn assumptions(
     }
 
     let mut s3 = Section::new("Assumption 3 (matched uncertainty)");
-    s3.cond(
-        true,
-        "d(z, u, t) enters as B*(u + d), eq. (5): matched by construction of the plant model",
-    );
+    if sc.plant.transform().is_some() {
+        s3.cond(
+            true,
+            "in x: f, u and d enter as B (f + u + d); in z as T B (f + u + d) = B*(f + u + d), eq. (5): matched in both coordinates",
+        );
+    } else {
+        s3.cond(
+            true,
+            "d(z, u, t) enters as B*(u + d), eq. (5): matched by construction of the plant model",
+        );
+    }
     Ok(vec![s1, s2, s3])
 }
 

@@ -328,8 +328,11 @@ pub struct RawSimulation {
     pub t_final: f64,
     /// Output grid spacing (default t_final/2000).
     pub dt_out: Option<f64>,
-    /// z(0), length n.
-    pub initial_state: Vec<f64>,
+    /// z(0), length n (exactly one of `initial_state` and `initial_state_x`).
+    pub initial_state: Option<Vec<f64>>,
+    /// x(0) in the file's coordinates of a `system = "linear"` plant, length n; z(0) = T x(0)
+    /// (eq. 4). Not with `initial_state`.
+    pub initial_state_x: Option<Vec<f64>>,
     /// Stop when ‖z‖ exceeds this (default 1e6).
     pub divergence_bound: Option<f64>,
 }

@@ -220,13 +220,60 @@ pub enum PlantSpec {
     },
     /// ż = A z + B (f(z,t) + u + d).
     Linear {
-        /// A, n×n.
+        /// A, n×n (in z: the file's A, or A* = T A T⁻¹ when `transform` is set).
         a: Mat,
-        /// B, n×m.
+        /// B, n×m (in z: the file's B, or B* = [0; I_m] when `transform` is set).
         b: Mat,
         /// f.
         nonlinearity: Nonlinearity,
+        /// The regular-form transform z = T x of eq. (4)–(8) when the file's B was not of the
+        /// form [0; B2] (`None`: the file's matrices are used as given, z = x).
+        transform: Option<Box<RegularTransform>>,
     },
+}
+
+/// The regular-form transform (paper eq. 4–8) the scenario layer applied to a
+/// `system = "linear"` plant whose B was not of the form `[0; B2]`: the file gives
+/// ẋ = A x + B (f + u + d) in its own coordinates x, the run simulates z = T x with
+/// ż = A* z + B* (f + u + d), A* = T A T⁻¹, B* = T B = [0; I_m] (computed by
+/// [`smc_linalg::RegularForm`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegularTransform {
+    /// The file's A (x coordinates), n×n.
+    pub a_x: Mat,
+    /// The file's B (x coordinates), n×m.
+    pub b_x: Mat,
+    /// T = [T1; T2], n×n, eq. (4): T1 B = 0 with orthonormal rows, T2 = (BᵀB)⁻¹Bᵀ.
+    pub t: Mat,
+    /// T⁻¹ = [T1ᵀ B], n×n: x = T⁻¹ z.
+    pub t_inv: Mat,
+    /// cond₂(B) = σ_max/σ_min (at most [`smc_linalg::REGULAR_FORM_CONDITION_LIMIT`]).
+    pub input_condition: f64,
+    /// ‖T B − [0; I_m]‖_F as computed (rounding only).
+    pub structure_residual: f64,
+    /// ‖T T⁻¹ − I‖_F as computed (rounding only).
+    pub inverse_residual: f64,
+}
+
+impl RegularTransform {
+    /// y = M v for a square `m` (row-major, plain sums in index order).
+    fn apply(m: &Mat, v: &[f64], out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for (j, x) in v.iter().enumerate() {
+                acc += m.get(i, j) * x;
+            }
+            *o = acc;
+        }
+    }
+    /// z = T x (both of length n).
+    pub fn x_to_z(&self, x: &[f64], z: &mut [f64]) {
+        Self::apply(&self.t, x, z);
+    }
+    /// x = T⁻¹ z (both of length n).
+    pub fn z_to_x(&self, z: &[f64], x: &mut [f64]) {
+        Self::apply(&self.t_inv, z, x);
+    }
 }
 
 impl PlantSpec {
@@ -246,6 +293,16 @@ impl PlantSpec {
             Self::HyperRossler { .. } => (4, 2),
             Self::External { n, m } => (*n, *m),
             Self::Linear { a, b, .. } => (a.rows, b.cols),
+        }
+    }
+    /// The regular-form transform z = T x of a `system = "linear"` plant given outside regular
+    /// form (`None` for every other plant and when z = x).
+    pub fn transform(&self) -> Option<&RegularTransform> {
+        match self {
+            Self::Linear {
+                transform: Some(t), ..
+            } => Some(t),
+            _ => None,
         }
     }
     /// Short name.

@@ -207,3 +207,200 @@ fn record_bytes_are_bounded() {
     // The same plant on a coarse grid is accepted by the budget (and fails nowhere else).
     assert!(p(&text.replace("dt_out = 1e-4", "dt_out = 1.0")).is_ok());
 }
+
+/// A `system = "linear"` scenario with the given A, B (TOML arrays), surface Υ and
+/// `[simulation]` initial-state line.
+fn linear(a: &str, b: &str, upsilon: &str, init: &str) -> String {
+    format!(
+        "[plant]\nsystem = \"linear\"\na = {a}\nb = {b}\n[surface]\nkind = \"linear\"\n\
+         upsilon = {upsilon}\n[controller]\nlaw = \"smc-sat\"\nk = 2.0\nphi = 0.01\n\
+         [simulation]\nt_final = 1.0\n{init}\n"
+    )
+}
+
+fn assert_close(what: &str, got: &Mat, want: &[f64], tol: f64) {
+    assert_eq!(got.data.len(), want.len(), "{what}: {got:?}");
+    for (k, (g, w)) in got.data.iter().zip(want).enumerate() {
+        assert!(
+            (g - w).abs() <= tol,
+            "{what}[{k}] = {g}, want {w} (all: {got:?})"
+        );
+    }
+}
+
+/// The hand-derived transform of A = [[0, 1], [0, 0]], B = [1; 1] (eq. 4–8):
+/// T2 = (BᵀB)⁻¹Bᵀ = [1/2, 1/2]; T1 = the unit row orthogonal to B nearest to e1ᵀ =
+/// [1, −1]/√2; T⁻¹ = [T1ᵀ B] = [[1/√2, 1], [−1/√2, 1]];
+/// A T⁻¹ = [[−1/√2, 1], [0, 0]], so A* = T A T⁻¹ = [[−1/2, 1/√2], [−1/(2√2), 1/2]], B* = [0; 1].
+#[test]
+fn general_b_gets_the_hand_derived_regular_form() {
+    let r = std::f64::consts::FRAC_1_SQRT_2;
+    let s = p(&linear(
+        "[[0.0, 1.0], [0.0, 0.0]]",
+        "[[1.0], [1.0]]",
+        "[[1.0]]",
+        "initial_state_x = [2.0, -1.0]",
+    ))
+    .unwrap();
+    let t = s.plant.transform().expect("B = [1; 1] is not [0; B2]");
+    let tol = 4.0 * f64::EPSILON;
+    assert_close("T", &t.t, &[r, -r, 0.5, 0.5], tol);
+    assert_close("T⁻¹", &t.t_inv, &[r, 1.0, -r, 1.0], tol);
+    let PlantSpec::Linear { a, b, .. } = &s.plant else {
+        panic!("linear")
+    };
+    assert_close("A*", a, &[-0.5, r, -0.5 * r, 0.5], tol);
+    assert_eq!(b.data, vec![0.0, 1.0], "B* = [0; I] exactly");
+    // the file's matrices are kept for the checks in x
+    assert_eq!(t.a_x.data, vec![0.0, 1.0, 0.0, 0.0]);
+    assert_eq!(t.b_x.data, vec![1.0, 1.0]);
+    // z(0) = T x(0) = [(2 + 1)/√2, (2 − 1)/2]
+    let z0 = &s.simulation.initial_state;
+    assert!(
+        (z0[0] - 3.0 * r).abs() <= tol && (z0[1] - 0.5).abs() <= tol,
+        "{z0:?}"
+    );
+}
+
+/// An independent check of the transform on a 4×2 pair: T⁻¹ by LU inversion of T (not the
+/// [T1ᵀ B] identity the library uses), then T A T⁻¹ and T B by plain products.
+#[test]
+fn general_b_transform_agrees_with_an_independent_inverse() {
+    let s = p(&linear(
+        "[[0.0, 1.0, 0.5, 0.0], [-2.0, 0.3, 0.0, 1.0], [1.0, 0.0, -1.0, 2.0], [0.0, 1.5, 1.0, 0.2]]",
+        "[[1.0, 0.0], [0.5, 2.0], [0.0, 1.0], [-1.0, 0.25]]",
+        "[[1.0, 0.0], [0.0, 1.0]]",
+        "initial_state = [1.0, 0.0, 0.0, 0.0]",
+    ))
+    .unwrap();
+    let t = s.plant.transform().unwrap();
+    let PlantSpec::Linear { a, b, .. } = &s.plant else {
+        panic!("linear")
+    };
+    let tm = crate::build::dmat(&t.t);
+    let inv = tm.clone().try_inverse().expect("T invertible");
+    let tol = 1e-13;
+    assert_close("T⁻¹ vs LU", &t.t_inv, inv.transpose().as_slice(), tol);
+    let a_star = &tm * crate::build::dmat(&t.a_x) * &inv;
+    assert_close("A*", a, a_star.transpose().as_slice(), tol);
+    let tb = &tm * crate::build::dmat(&t.b_x);
+    assert_close(
+        "T B",
+        &crate::spec::Mat {
+            rows: 4,
+            cols: 2,
+            data: tb.transpose().as_slice().to_vec(),
+        },
+        &[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+        tol,
+    );
+    assert_eq!(b.data, vec![0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+    // T1 rows orthonormal
+    let t1 = tm.rows(0, 2);
+    let g = t1 * t1.transpose();
+    assert!((g - nalgebra::DMatrix::<f64>::identity(2, 2)).norm() < tol);
+    // without `initial_state_x`, `initial_state` is z(0) as given
+    assert_eq!(s.simulation.initial_state, vec![1.0, 0.0, 0.0, 0.0]);
+}
+
+/// B already [0; B2]: no transform, the file's matrices and z(0) bit for bit (as before),
+/// and `initial_state_x` is then z(0) itself.
+#[test]
+fn regular_b_keeps_the_identity_transform() {
+    let text = linear(
+        "[[0.0, 1.0], [2.0, 3.0]]",
+        "[[0.0], [2.0]]",
+        "[[1.0]]",
+        "initial_state = [0.1, 0.3]",
+    );
+    let s = p(&text).unwrap();
+    assert!(s.plant.transform().is_none());
+    let PlantSpec::Linear { a, b, .. } = &s.plant else {
+        panic!("linear")
+    };
+    assert_eq!(a.data, vec![0.0, 1.0, 2.0, 3.0]);
+    assert_eq!(b.data, vec![0.0, 2.0]);
+    let sx = p(&text.replace("initial_state =", "initial_state_x =")).unwrap();
+    assert_eq!(sx.simulation.initial_state, vec![0.1, 0.3]);
+    assert_eq!(sx.plant, s.plant);
+}
+
+/// The Lorenz nonlinearity of a transformed plant is f(x) at x = T⁻¹ z: the model's drift
+/// must equal T (A x + B f(x)) computed in the file's coordinates.
+#[test]
+fn lorenz_nonlinearity_is_evaluated_in_x() {
+    let s = p(&linear(
+        "[[-8.0, 8.0, 0.0], [60.0, -1.0, 0.0], [0.0, 0.0, -3.3]]",
+        "[[1.0, 0.0], [0.5, 1.0], [0.0, 1.0]]",
+        "[[1.0], [1.0]]",
+        "initial_state = [1.0, 2.0, 3.0]",
+    )
+    .replace(
+        "system = \"linear\"",
+        "system = \"linear\"\nnonlinearity = \"lorenz\"",
+    ))
+    .unwrap();
+    let t = s.plant.transform().unwrap().clone();
+    let model = crate::build::build_model(&s).unwrap();
+    let z = [0.7, -1.3, 2.1];
+    let mut got = [0.0; 3];
+    model.drift(0.0, &z, &mut got);
+    let mut x = [0.0; 3];
+    t.z_to_x(&z, &mut x);
+    let f = [-x[0] * x[2], x[0] * x[1]];
+    let (ax, bx) = (crate::build::dmat(&t.a_x), crate::build::dmat(&t.b_x));
+    let xv = nalgebra::DVector::from_row_slice(&x);
+    let fv = nalgebra::DVector::from_row_slice(&f);
+    let xdot = &ax * &xv + &bx * &fv;
+    let want = crate::build::dmat(&t.t) * xdot;
+    for i in 0..3 {
+        assert!(
+            (got[i] - want[i]).abs() < 1e-12 * (1.0 + want[i].abs()),
+            "{got:?} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn general_b_errors_name_their_keys() {
+    // rank-deficient B outside regular form (Assumption 2)
+    let d = err(&linear(
+        "[[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]",
+        "[[1.0, 2.0], [1.0, 2.0], [0.0, 0.0]]",
+        "[[1.0], [1.0]]",
+        "initial_state = [1.0, 0.0, 0.0]",
+    ));
+    assert_eq!(d.key, "plant.b", "{d}");
+    assert!(d.message.contains("rank"), "{d}");
+    // ill-conditioned B: cond₂ ≈ 2e9 > 6.7e7
+    let d = err(&linear(
+        "[[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]",
+        "[[1.0, 1.0], [1.0, 1.0000000001], [0.0, 0.0]]",
+        "[[1.0], [1.0]]",
+        "initial_state = [1.0, 0.0, 0.0]",
+    ));
+    assert_eq!(d.key, "plant.b", "{d}");
+    assert!(d.message.contains("cond"), "{d}");
+    let ok = linear(
+        "[[0.0, 1.0], [0.0, 0.0]]",
+        "[[1.0], [1.0]]",
+        "[[1.0]]",
+        "initial_state_x = [2.0, -1.0]",
+    );
+    // x(0) of the wrong length
+    let d = err(&ok.replace("[2.0, -1.0]", "[2.0, -1.0, 0.0]"));
+    assert_eq!(d.key, "simulation.initial_state_x", "{d}");
+    let d = err(&ok.replace("[2.0, -1.0]", "[2.0, nan]"));
+    assert_eq!(d.key, "simulation.initial_state_x[1]", "{d}");
+    // both initial states, or neither
+    let d = err(&ok.replace(
+        "initial_state_x",
+        "initial_state = [1.0, 0.0]\ninitial_state_x",
+    ));
+    assert_eq!(d.key, "simulation.initial_state_x", "{d}");
+    let d = err(&ok.replace("initial_state_x = [2.0, -1.0]", ""));
+    assert_eq!(d.key, "simulation", "{d}");
+    // x(0) is for matrix plants only
+    let d = err(&DUFFING.replace("initial_state =", "initial_state_x ="));
+    assert_eq!(d.key, "simulation.initial_state_x", "{d}");
+}

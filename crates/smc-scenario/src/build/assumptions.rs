@@ -45,6 +45,17 @@ fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
 /// or on the named system's (A*, B*) with the file's parameters (`plant`).
 pub fn check_assumptions(sc: &Scenario) -> Result<(), ScenarioError> {
     match &sc.plant {
+        // Given outside regular form: the file's (A, B) at its keys, then (A*, B*) (the same
+        // verdicts in exact arithmetic, T being invertible; checked so rounding cannot hide).
+        PlantSpec::Linear {
+            a,
+            b,
+            transform: Some(t),
+            ..
+        } => {
+            linear_pair(&sc.source, &t.a_x, &t.b_x)?;
+            linear_pair(&sc.source, a, b)
+        }
         PlantSpec::Linear { a, b, .. } => linear_pair(&sc.source, a, b),
         // The caller's model is checked when the controller is built around it.
         PlantSpec::External { .. } => Ok(()),

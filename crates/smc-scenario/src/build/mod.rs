@@ -109,9 +109,14 @@ pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError
         PlantSpec::Lorenz(p) => p.model().map(|x| of(&x)),
         PlantSpec::Chen(p) => p.model().map(|x| of(&x)),
         PlantSpec::HyperRossler(p) => p.model().map(|x| of(&x)),
-        PlantSpec::Linear { a, b, nonlinearity } => match nonlinearity {
+        PlantSpec::Linear {
+            a, b, nonlinearity, ..
+        } => match nonlinearity {
             Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m: sc.m }).map(|x| of(&x)),
-            Nonlinearity::Lorenz => matrix_model(a, b, lorenz::LorenzNonlinearity).map(|x| of(&x)),
+            Nonlinearity::Lorenz => match LorenzInX::of(sc) {
+                Some(f) => matrix_model(a, b, f).map(|x| of(&x)),
+                None => matrix_model(a, b, lorenz::LorenzNonlinearity).map(|x| of(&x)),
+            },
         },
     };
     r.map_err(|e| plant_err(sc, e))
@@ -201,14 +206,60 @@ pub fn build_plant_with(
         (PlantSpec::Lorenz(p), None) => p.model().and_then(|m| compose(m, none, o)),
         (PlantSpec::Chen(p), None) => p.model().and_then(|m| compose(m, none, o)),
         (PlantSpec::HyperRossler(p), None) => p.model().and_then(|m| compose(m, none, o)),
-        (PlantSpec::Linear { a, b, nonlinearity }, _) => match nonlinearity {
+        (
+            PlantSpec::Linear {
+                a, b, nonlinearity, ..
+            },
+            _,
+        ) => match nonlinearity {
             Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m: sc.m })
                 .and_then(|model| compose(model, none, o)),
-            Nonlinearity::Lorenz => matrix_model(a, b, lorenz::LorenzNonlinearity)
-                .and_then(|model| compose(model, none, o)),
+            Nonlinearity::Lorenz => match LorenzInX::of(sc) {
+                Some(f) => matrix_model(a, b, f).and_then(|model| compose(model, none, o)),
+                None => matrix_model(a, b, lorenz::LorenzNonlinearity)
+                    .and_then(|model| compose(model, none, o)),
+            },
         },
     };
     r.map_err(|e| plant_err(sc, e))
+}
+
+/// The Lorenz nonlinearity `f = [−x1 x3, x1 x2]` of a `system = "linear"` plant given
+/// outside regular form, written (like A and B) in the file's coordinates x and evaluated at
+/// `x = T⁻¹ z`: `ż = A* z + B* (f(T⁻¹ z) + u + d)` (eq. 4–5). Without a transform the plain
+/// [`lorenz::LorenzNonlinearity`] of z is used (z = x), so such files run as before.
+#[derive(Clone, Copy, Debug)]
+struct LorenzInX {
+    /// T⁻¹, 3×3, row-major.
+    t_inv: [[f64; 3]; 3],
+}
+
+impl LorenzInX {
+    /// `Some` when the plant carries a regular-form transform (then n = 3 by validation).
+    fn of(sc: &Scenario) -> Option<Self> {
+        let t = sc.plant.transform()?;
+        let mut t_inv = [[0.0; 3]; 3];
+        for (i, row) in t_inv.iter_mut().enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = t.t_inv.get(i, j);
+            }
+        }
+        Some(Self { t_inv })
+    }
+}
+
+impl smc_plant::Nonlinearity<f64> for LorenzInX {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn state_dim(&self) -> Option<usize> {
+        Some(3)
+    }
+    fn eval(&self, _t: f64, z: &[f64], f: &mut [f64]) {
+        let x = self.t_inv.map(|r| r[0] * z[0] + r[1] * z[1] + r[2] * z[2]);
+        f[0] = -x[0] * x[2];
+        f[1] = x[0] * x[1];
+    }
 }
 
 /// A plant given as matrices plus a named nonlinearity: [`RegularFormModel`] with runtime
@@ -230,13 +281,16 @@ pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, Scenario
         PlantSpec::Lorenz(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::Chen(p) => p.model().map(|x| Box::new(x) as _),
         PlantSpec::HyperRossler(p) => p.model().map(|x| Box::new(x) as _),
-        PlantSpec::Linear { a, b, nonlinearity } => match nonlinearity {
+        PlantSpec::Linear {
+            a, b, nonlinearity, ..
+        } => match nonlinearity {
             Nonlinearity::None => {
                 matrix_model(a, b, ZeroNonlinearity { m }).map(|x| Box::new(x) as _)
             }
-            Nonlinearity::Lorenz => {
-                matrix_model(a, b, lorenz::LorenzNonlinearity).map(|x| Box::new(x) as _)
-            }
+            Nonlinearity::Lorenz => match LorenzInX::of(sc) {
+                Some(f) => matrix_model(a, b, f).map(|x| Box::new(x) as _),
+                None => matrix_model(a, b, lorenz::LorenzNonlinearity).map(|x| Box::new(x) as _),
+            },
         },
     };
     r.map_err(|e| plant_err(sc, e))

@@ -149,7 +149,7 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
     let controller = controller::controller(&v, raw.controller, n, m, raw.simulation.t_final)?;
     let actuator = simulation::actuator(&v, raw.actuator)?;
     // [simulation] before the integrator: h_max defaults to dt_out.
-    let simulation = simulation::simulation(&v, raw.simulation, n)?;
+    let simulation = simulation::simulation(&v, raw.simulation, &plant)?;
     let integrator = simulation::integrator(&v, raw.integrator, &simulation)?;
     let sweep = validate_spec(raw.sweep, &source, &plant, &uncertainty, &simulation)?;
     let name = match raw.name {

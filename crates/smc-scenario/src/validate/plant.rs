@@ -4,7 +4,9 @@ use super::V;
 use crate::raw::{RawPlant, RawUncertainty};
 use smc_plant::systems::{chen, duffing, hyper_rossler, lorenz};
 
-use crate::spec::{Nonlinearity, PlantSpec, ScenarioError, UncertaintySpec};
+use crate::spec::{Mat, Nonlinearity, PlantSpec, RegularTransform, ScenarioError, UncertaintySpec};
+use nalgebra::DMatrix;
+use smc_linalg::{RegularForm, REGULAR_FORM_CONDITION_LIMIT};
 
 /// Largest state dimension of `system = "external"` (beyond it the controller's design-time
 /// matrices would not fit in memory anyway).
@@ -103,14 +105,79 @@ pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError
                 }
                 _ => Nonlinearity::None,
             };
-            PlantSpec::Linear {
-                a: am,
-                b: bm,
-                nonlinearity: nl,
+            let k = n - bm.cols;
+            if bm.data[..k * bm.cols].iter().all(|&x| x == 0.0) {
+                // Already [0; B2]: the matrices are used as given (z = x), as before.
+                PlantSpec::Linear {
+                    a: am,
+                    b: bm,
+                    nonlinearity: nl,
+                    transform: None,
+                }
+            } else {
+                let (a_star, b_star, t) = regular_form(v, am, bm)?;
+                PlantSpec::Linear {
+                    a: a_star,
+                    b: b_star,
+                    nonlinearity: nl,
+                    transform: Some(Box::new(t)),
+                }
             }
         }
     };
     Ok(plant)
+}
+
+fn to_mat(m: &DMatrix<f64>) -> Mat {
+    let mut data = Vec::with_capacity(m.nrows() * m.ncols());
+    for i in 0..m.nrows() {
+        data.extend(m.row(i).iter().copied());
+    }
+    Mat {
+        rows: m.nrows(),
+        cols: m.ncols(),
+        data,
+    }
+}
+
+/// The regular form (eq. 4–8) of a file's (A, B) whose B is not `[0; B2]`: (A*, B*, the
+/// transform). B must have full column rank (Assumption 2, reported at `plant.b`) and a
+/// condition number at most [`REGULAR_FORM_CONDITION_LIMIT`] (past it T and A* lose more than
+/// half the digits; also `plant.b`).
+fn regular_form(v: &V<'_>, a: Mat, b: Mat) -> Result<(Mat, Mat, RegularTransform), ScenarioError> {
+    let (ad, bd) = (
+        DMatrix::from_row_slice(a.rows, a.cols, &a.data),
+        DMatrix::from_row_slice(b.rows, b.cols, &b.data),
+    );
+    let rf = RegularForm::new(&ad, &bd).map_err(|e| {
+        v.src.rejected_in(
+            "plant.b",
+            "B is not of the form [0; B2] and cannot be brought to regular form (eq. 4–8)",
+            e,
+        )
+    })?;
+    let cond = rf.input_condition();
+    if !rf.is_well_conditioned() {
+        return Err(v.src.invalid(
+            "plant.b",
+            format!(
+                "cond₂(B) = {cond:.3e} exceeds {REGULAR_FORM_CONDITION_LIMIT:.3e}: the regular-form \
+                 transform T (eq. 4) would carry relative errors up to ε·cond(B) ≈ {:.1e}; rescale \
+                 the inputs or merge nearly dependent columns of B",
+                f64::EPSILON * cond
+            ),
+        ));
+    }
+    let t = RegularTransform {
+        t: to_mat(rf.t()),
+        t_inv: to_mat(rf.t_inv()),
+        input_condition: cond,
+        structure_residual: rf.structure_residual(),
+        inverse_residual: rf.inverse_residual(),
+        a_x: a,
+        b_x: b,
+    };
+    Ok((to_mat(rf.a_star()), to_mat(rf.b_star()), t))
 }
 
 /// `[uncertainty]` (absent: d = 0).

@@ -5,7 +5,7 @@ use smc_integrate::DpOptions;
 
 use crate::raw::{RawActuator, RawIntegrator, RawSimulation};
 use crate::spec::{
-    num, ActuatorSpec, IntegratorSpec, Mode, Scenario, ScenarioError, SimulationSpec,
+    num, ActuatorSpec, IntegratorSpec, Mode, PlantSpec, Scenario, ScenarioError, SimulationSpec,
     DEFAULT_DIVERGENCE_BOUND, DEFAULT_H, DEFAULT_OUTPUT_POINTS, MAX_FIXED_STEPS, MAX_RECORD_BYTES,
 };
 
@@ -33,8 +33,9 @@ pub(super) fn actuator(
 pub(super) fn simulation(
     v: &V<'_>,
     sim: RawSimulation,
-    n: usize,
+    plant: &PlantSpec,
 ) -> Result<SimulationSpec, ScenarioError> {
+    let n = plant.dims().0;
     let t_final = v.positive("simulation.t_final", sim.t_final)?;
     let dt_out = v.opt_positive(
         "simulation.dt_out",
@@ -76,18 +77,51 @@ pub(super) fn simulation(
         }
         (_, None) => Mode::Continuous,
     };
-    if sim.initial_state.len() != n {
+    let (key, given) = match (sim.initial_state, sim.initial_state_x) {
+        (Some(_), Some(_)) => {
+            return Err(v.src.invalid(
+                "simulation.initial_state_x",
+                "give either `initial_state` (z(0)) or `initial_state_x` (x(0)), not both",
+            ))
+        }
+        (None, None) => {
+            return Err(v
+                .src
+                .invalid("simulation", "missing key `initial_state` (z(0), length n)"))
+        }
+        (Some(z), None) => ("simulation.initial_state", z),
+        (None, Some(x)) => {
+            if !matches!(plant, PlantSpec::Linear { .. }) {
+                return Err(v.src.invalid(
+                    "simulation.initial_state_x",
+                    "only for system = \"linear\" (x(0) in the file's coordinates of A, B); \
+                     use `initial_state`",
+                ));
+            }
+            ("simulation.initial_state_x", x)
+        }
+    };
+    if given.len() != n {
         return Err(v.src.invalid(
-            "simulation.initial_state",
+            key,
             format!(
                 "expected {n} entries (the plant has n = {n} states), got {}",
-                sim.initial_state.len()
+                given.len()
             ),
         ));
     }
-    for (i, &x) in sim.initial_state.iter().enumerate() {
-        v.finite(&format!("simulation.initial_state[{i}]"), x)?;
+    for (i, &x) in given.iter().enumerate() {
+        v.finite(&format!("{key}[{i}]"), x)?;
     }
+    // x(0) → z(0) = T x(0) (eq. 4); without a transform z = x (bit for bit).
+    let initial_state = match plant.transform() {
+        Some(t) if key == "simulation.initial_state_x" => {
+            let mut z = vec![0.0; n];
+            t.x_to_z(&given, &mut z);
+            z
+        }
+        _ => given,
+    };
     let divergence_bound = v.opt_positive(
         "simulation.divergence_bound",
         sim.divergence_bound,
@@ -97,7 +131,7 @@ pub(super) fn simulation(
         mode,
         t_final,
         dt_out,
-        initial_state: sim.initial_state,
+        initial_state,
         divergence_bound,
     };
     Ok(simulation)
