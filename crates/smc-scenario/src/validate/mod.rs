@@ -150,7 +150,7 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
     let controller = controller::controller(&v, raw.controller, n, m, raw.simulation.t_final)?;
     let actuator = simulation::actuator(&v, raw.actuator)?;
     // [simulation] before the integrator: h_max defaults to dt_out.
-    let simulation = simulation::simulation(&v, raw.simulation, n)?;
+    let simulation = simulation::simulation(&v, raw.simulation, &plant)?;
     let sliding = simulation::sliding(&v, raw.integrator.as_ref(), &simulation)?;
     if sliding.is_some()
         && !matches!(
