@@ -50,6 +50,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub use smc_batch as batch;
 pub use smc_compare as compare;
 pub use smc_control as control;
 pub use smc_core as core;

@@ -76,6 +76,11 @@ enum Command {
         /// Skip the figures.
         #[arg(long)]
         no_figures: bool,
+        /// Sweep engine: `scalar` (default: one run at a time) or `lanes` (runs advanced
+        /// together in SIMD lane groups; paper-asta on lorenz/duffing, rk4, continuous mode;
+        /// the same rows; refused with the reason for other scenarios).
+        #[arg(long, value_name = "ENGINE", default_value = "scalar")]
+        engine: smc_scenario::sweep::lanes::Engine,
     },
     /// Merge sweep directories (shards, or partial sweeps) of one sweep into DIR.
     Merge {
@@ -141,7 +146,8 @@ fn main() -> ExitCode {
             quiet,
             t_final,
             no_figures,
-        } => smc_cli::sweep::cli::sweep(
+            engine,
+        } => smc_cli::sweep::cli::sweep_with(
             &scenario,
             &out,
             &smc_cli::sweep::SweepOptions {
@@ -153,6 +159,7 @@ fn main() -> ExitCode {
                 figures: !no_figures,
             },
             t_final,
+            engine,
         ),
         Command::Merge {
             dirs,

@@ -4,7 +4,9 @@ use std::path::{Path, PathBuf};
 
 use crate::commands;
 
-use super::{merge, run_sweep, Summary, SweepOptions};
+use smc_scenario::sweep::lanes::Engine;
+
+use super::{merge, run_sweep_with, Summary, SweepOptions};
 
 fn pct(x: Option<f64>) -> String {
     x.map_or_else(|| "—".to_string(), |v| format!("{v:.4}"))
@@ -59,9 +61,21 @@ pub fn sweep(
     opts: &SweepOptions,
     t_final: Option<f64>,
 ) -> anyhow::Result<u8> {
+    sweep_with(path, out, opts, t_final, Engine::Scalar)
+}
+
+/// [`sweep`] with the engine of `--engine` (`lanes`: refused, exit code 2, for a scenario
+/// the lane engine does not cover).
+pub fn sweep_with(
+    path: &Path,
+    out: &Path,
+    opts: &SweepOptions,
+    t_final: Option<f64>,
+    engine: Engine,
+) -> anyhow::Result<u8> {
     let sc = commands::load(path, t_final)?;
     smc_scenario::build::build(&sc)?;
-    let rep = run_sweep(&sc, opts, out)?;
+    let rep = run_sweep_with(&sc, opts, out, engine)?;
     for n in &rep.notes {
         eprintln!("note: {n}");
     }

@@ -53,6 +53,7 @@ use smc_scenario::Scenario;
 
 use smc_scenario::spec::SweepSpec;
 use smc_scenario::sweep::identity::{differing_sections, identity};
+use smc_scenario::sweep::lanes::{self, Engine};
 use smc_scenario::sweep::{guarded_run, summarize, Columns, RunRow, Summary};
 
 /// Errors of a sweep or a merge (not bad scenario input, which is a `ScenarioError`).
@@ -463,6 +464,26 @@ fn finish(
 /// shard with `K >= N`. With `resume`, the directory must hold the same sweep (see the module
 /// docs) with at most `runs` runs: a larger `runs` extends it.
 pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepReport, SweepError> {
+    run_sweep_with(sc, o, out, Engine::Scalar)
+}
+
+/// [`run_sweep`] with a choice of engine. [`Engine::Lanes`] runs batches of
+/// [`smc_scenario::sweep::lanes::BATCH`] indices through the lane engine (rows identical to the
+/// scalar engine's, so the files are the same bytes); a scenario it does not cover is refused
+/// before any file is written ([`SweepError::Options`], naming the key).
+pub fn run_sweep_with(
+    sc: &Scenario,
+    o: &SweepOptions,
+    out: &Path,
+    engine: Engine,
+) -> Result<SweepReport, SweepError> {
+    if engine == Engine::Lanes {
+        if let Some(why) = lanes::ineligible(sc, &spec_of(sc)) {
+            return Err(SweepError::Options(format!(
+                "--engine lanes: this scenario is not covered by the lane engine: {why}; run it with --engine scalar"
+            )));
+        }
+    }
     if o.runs == 0 {
         return Err(SweepError::Options("--runs must be >= 1".into()));
     }
@@ -590,28 +611,50 @@ pub fn run_sweep(sc: &Scenario, o: &SweepOptions, out: &Path) -> Result<SweepRep
         b
     };
     let failed = AtomicU64::new(0);
-    let new_rows: Vec<RunRow> = (0..total)
-        .into_par_iter()
-        .map(|j| k + j * n)
-        .filter(|i| !finished.contains(i))
-        .map(|i| {
-            let row = guarded_run(sc, &spec, &cols, o.seed, i);
-            if !row.success {
-                let f = failed.fetch_add(1, Ordering::Relaxed) + 1;
-                bar.set_message(format!("{f} failed"));
+    let record = |row: RunRow| {
+        if !row.success {
+            let f = failed.fetch_add(1, Ordering::Relaxed) + 1;
+            bar.set_message(format!("{f} failed"));
+        }
+        if let Ok(mut j) = journal.lock() {
+            let mut line = row.to_line();
+            line.push('\n');
+            // One write of the whole line: a kill leaves at most one torn last line.
+            if let Err(e) = j.0.write_all(line.as_bytes()) {
+                j.1.get_or_insert(e);
             }
-            if let Ok(mut j) = journal.lock() {
-                let mut line = row.to_line();
-                line.push('\n');
-                // One write of the whole line: a kill leaves at most one torn last line.
-                if let Err(e) = j.0.write_all(line.as_bytes()) {
-                    j.1.get_or_insert(e);
-                }
-            }
-            bar.inc(1);
-            row
-        })
-        .collect();
+        }
+        bar.inc(1);
+        row
+    };
+    let new_rows: Vec<RunRow> = match engine {
+        Engine::Scalar => (0..total)
+            .into_par_iter()
+            .map(|j| k + j * n)
+            .filter(|i| !finished.contains(i))
+            .map(|i| record(guarded_run(sc, &spec, &cols, o.seed, i)))
+            .collect(),
+        Engine::Lanes => {
+            let todo: Vec<u64> = (0..total)
+                .map(|j| k + j * n)
+                .filter(|i| !finished.contains(i))
+                .collect();
+            todo.par_chunks(lanes::BATCH)
+                .flat_map_iter(|batch| {
+                    // eligibility was checked above; a batch the engine refuses anyway runs
+                    // through the scalar path (the same rows)
+                    let rows =
+                        lanes::run_batch(sc, &spec, &cols, o.seed, batch).unwrap_or_else(|_| {
+                            batch
+                                .iter()
+                                .map(|&i| guarded_run(sc, &spec, &cols, o.seed, i))
+                                .collect()
+                        });
+                    rows.into_iter().map(record).collect::<Vec<_>>()
+                })
+                .collect()
+        }
+    };
     bar.finish_and_clear();
     let (_, werr) = journal.into_inner().unwrap_or_else(|p| p.into_inner());
     if let Some(e) = werr {

@@ -11,6 +11,7 @@
 
 pub mod draw;
 pub mod identity;
+pub mod lanes;
 pub mod one;
 pub mod summary;
 pub mod table;

@@ -1,0 +1,154 @@
+//! Trajectories in lanes: ns per trajectory-step of the paper's Lorenz closed loop (eq. 9,
+//! 26–28, 41–42, RK4 h = 1e-4) for a batch of N = 1024 trajectories from random initial states
+//! (each with its own ‖z1(0)‖), side by side in one run:
+//!
+//! * `hand_written_scalar`: the hand-written scalar Rust loop of `common::rk4_baseline_step`
+//!   (plain f64, libm `powf`), one trajectory after the other, one thread;
+//! * `hand_written_scalar_sqrt`: the same with the powers by square roots
+//!   (`common::rk4_baseline_sqrt_step`, the lane engine's evaluation of α = 3/4);
+//! * `library_scalar`: `smc_sim::simulate` per trajectory with the fixed-size controller (the
+//!   library's scalar path, metrics included);
+//! * `lane_engine_w{4,8}` and `lane_engine_auto`: `smc_batch::run` over the batch (groups of
+//!   4, 8 or the host's width; setup, output-grid metrics and fault checks included).
+//!
+//! Criterion's "thrpt" is trajectory-steps per second; ns per trajectory-step = 1e9 / thrpt.
+//!
+//! `cargo bench --bench lanes -- --warm-up-time 1 --measurement-time 5`
+
+mod common;
+
+use common::*;
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use smc::batch::{Design, Horizon, LawParams, PlantParams, SurfaceParams, Trajectory, Uncertainty};
+use smc::control::{AdaptationSafeguards, PaperAstaGains};
+use smc::integrate::Rk4;
+use smc::plant::systems::lorenz;
+use smc::sim::{simulate, SimOptions};
+use smc::surface::JacobianForm;
+use std::hint::black_box;
+use std::time::Duration;
+
+const N: usize = 1024;
+const STEPS: usize = 300;
+const H: f64 = 1e-4;
+
+fn initial_states() -> Vec<[f64; 3]> {
+    let mut g = Lcg(2026);
+    (0..N)
+        .map(|_| [5.0 * g.next(), 5.0 * g.next(), 5.0 * g.next()])
+        .collect()
+}
+
+fn design() -> Design {
+    Design {
+        nominal: PlantParams::lorenz(&lorenz::LorenzParams::default()),
+        surface: SurfaceParams {
+            upsilon: vec![1.05, -0.25],
+            lambda: vec![0.1, 1.0],
+            gamma: vec![0.02, 0.2],
+            alpha: 0.75,
+            epsilon: smc::surface::DEFAULT_EPSILON,
+            jacobian: JacobianForm::Exact,
+        },
+        law: LawParams {
+            gains: PaperAstaGains::LORENZ,
+            safeguards: AdaptationSafeguards::default(),
+            qb_norm: 1.0,
+            qb_inverse: None,
+        },
+    }
+}
+
+fn trajectories(z0: &[[f64; 3]]) -> Vec<Trajectory> {
+    z0.iter()
+        .map(|z| Trajectory {
+            z0: z.to_vec(),
+            z1_initial_norm: z[0].abs(),
+            truth: PlantParams::lorenz(&lorenz::LorenzParams::default()),
+            uncertainty: Uncertainty::Lorenz(lorenz::LorenzUncertaintyParams::default()),
+            time_scale: None,
+        })
+        .collect()
+}
+
+fn horizon() -> Horizon {
+    Horizon {
+        t0: 0.0,
+        t_final: STEPS as f64 * H,
+        dt_out: 10.0 * H,
+        h: H,
+        divergence_bound: 1e6,
+        reach_eps: 1e-2,
+        extra_eps: vec![1e-2],
+    }
+}
+
+fn lanes(c: &mut Criterion) {
+    let z0 = initial_states();
+    let trajs = trajectories(&z0);
+    let (d, hz) = (design(), horizon());
+    eprintln!(
+        "[lanes] host group width {} ({} trajectories x {} steps per iteration)",
+        smc::batch::lane_width(),
+        N,
+        STEPS
+    );
+    let mut g = c.benchmark_group("lanes_lorenz_1024");
+    g.throughput(Throughput::Elements((N * STEPS) as u64));
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(5));
+    g.bench_function("hand_written_scalar", |b| {
+        b.iter(|| {
+            for z in &z0 {
+                let mut y = [z[0], z[1], z[2], 0.0, 0.0, 1.0];
+                let mut t = 0.0;
+                for _ in 0..STEPS {
+                    rk4_baseline_step(black_box(t), &mut y, H);
+                    t += H;
+                }
+                black_box(y);
+            }
+        })
+    });
+    g.bench_function("hand_written_scalar_sqrt", |b| {
+        b.iter(|| {
+            for z in &z0 {
+                let mut y = [z[0], z[1], z[2], 0.0, 0.0, 1.0];
+                let mut t = 0.0;
+                for _ in 0..STEPS {
+                    rk4_baseline_sqrt_step(black_box(t), &mut y, H);
+                    t += H;
+                }
+                black_box(y);
+            }
+        })
+    });
+    g.bench_function("library_scalar", |b| {
+        let opts = SimOptions::new(0.0, hz.t_final, hz.dt_out);
+        b.iter(|| {
+            for z in &z0 {
+                let ctl = smc::control::SlidingModeController::new(
+                    smc::surface::NonlinearSurface::paper_lorenz(*z).unwrap(),
+                    lorenz::paper_model(),
+                    smc::control::PaperAsta::new(2, PaperAstaGains::LORENZ).unwrap(),
+                )
+                .unwrap();
+                let mut rk = Rk4::new(H, 6).unwrap();
+                black_box(simulate(lorenz::paper_plant(), ctl, &mut rk, z, &opts).unwrap());
+            }
+        })
+    });
+    for (name, w) in [
+        ("lane_engine_w4", Some(4)),
+        ("lane_engine_w8", Some(8)),
+        ("lane_engine_auto", None),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(smc::batch::run_with_width(&d, &trajs, &hz, w).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, lanes);
+criterion_main!(benches);

@@ -1,0 +1,386 @@
+//! The lane engine against the scalar library path (`smc_sim::simulate` over
+//! `SlidingModeController`, `NonlinearSurface`, `PaperAsta`, `UncertainPlant`, `Rk4`), lane by
+//! lane: metrics, final state and time bit-identical (and so within 1e-12 relative); every group
+//! width gives the same bits; failing lanes (non-finite, divergence) are reported one by one
+//! and leave the other lanes' results unchanged.
+
+use smc_batch::{
+    Design, Horizon, LaneFault, LaneResult, LaneStatus, LawParams, PlantParams, SurfaceParams,
+    Trajectory, Uncertainty,
+};
+use smc_control::{AdaptationSafeguards, PaperAsta, PaperAstaGains, SlidingModeController};
+use smc_integrate::Rk4;
+use smc_plant::systems::{duffing, lorenz};
+use smc_plant::{TimeScaled, UncertainPlant};
+use smc_sim::{simulate, Metrics, SimOptions, SimOutcome, StopReason};
+use smc_surface::{JacobianForm, NonlinearSurface};
+
+const H: f64 = 1e-4;
+
+/// Deterministic numbers in [-1, 1).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+fn horizon(t_final: f64, bound: f64) -> Horizon {
+    Horizon {
+        t0: 0.0,
+        t_final,
+        dt_out: 1e-3,
+        h: H,
+        divergence_bound: bound,
+        reach_eps: 1e-2,
+        extra_eps: vec![1e-2, 0.5],
+    }
+}
+
+fn lorenz_design(safeguards: AdaptationSafeguards) -> Design {
+    Design {
+        nominal: PlantParams::lorenz(&lorenz::LorenzParams::default()),
+        surface: SurfaceParams {
+            upsilon: vec![1.05, -0.25],
+            lambda: vec![0.1, 1.0],
+            gamma: vec![0.02, 0.2],
+            alpha: 0.75,
+            epsilon: smc_surface::DEFAULT_EPSILON,
+            jacobian: JacobianForm::Exact,
+        },
+        law: LawParams {
+            gains: PaperAstaGains::LORENZ,
+            safeguards,
+            qb_norm: 1.0,
+            qb_inverse: None,
+        },
+    }
+}
+
+fn duffing_design() -> Design {
+    Design {
+        nominal: PlantParams::duffing(&duffing::DuffingParams::default()),
+        surface: SurfaceParams {
+            upsilon: vec![0.52],
+            lambda: vec![5.2],
+            gamma: vec![8.0],
+            alpha: 0.85,
+            epsilon: smc_surface::DEFAULT_EPSILON,
+            jacobian: JacobianForm::Exact,
+        },
+        law: LawParams {
+            gains: PaperAstaGains::DUFFING,
+            safeguards: AdaptationSafeguards::default(),
+            qb_norm: 1.0,
+            qb_inverse: None,
+        },
+    }
+}
+
+/// A Lorenz draw: z(0) in a box, truth parameters ±20 %, uncertainty scale, time scale.
+fn lorenz_traj(g: &mut Lcg, time_scaled: bool) -> Trajectory {
+    let z0: Vec<f64> = (0..3).map(|_| 5.0 * g.next()).collect();
+    let p = lorenz::LorenzParams::default();
+    let truth = [
+        p.a * (1.0 + 0.2 * g.next()),
+        p.b * (1.0 + 0.2 * g.next()),
+        p.c * (1.0 + 0.2 * g.next()),
+    ];
+    let k = 1.0 + 0.5 * g.next();
+    let d = lorenz::LorenzUncertaintyParams::default();
+    let gi = d.input_gain;
+    Trajectory {
+        z1_initial_norm: z0[0].abs(),
+        z0,
+        truth: PlantParams::Lorenz(truth),
+        uncertainty: Uncertainty::Lorenz(lorenz::LorenzUncertaintyParams {
+            scale: k * d.scale,
+            input_gain: [[k * gi[0][0], k * gi[0][1]], [k * gi[1][0], k * gi[1][1]]],
+            ..d
+        }),
+        time_scale: time_scaled.then(|| 1.0 + 0.5 * g.next()),
+    }
+}
+
+fn duffing_traj(g: &mut Lcg, time_scaled: bool) -> Trajectory {
+    let z0 = vec![2.0 * g.next(), 6.0 * g.next()];
+    let p = duffing::DuffingParams::default();
+    let truth = [
+        p.c1 * (1.0 + 0.2 * g.next()),
+        p.c2 * (1.0 + 0.2 * g.next()),
+        p.l * (1.0 + 0.2 * g.next()),
+        p.omega * (1.0 + 0.2 * g.next()),
+    ];
+    let k = 1.0 + 0.5 * g.next();
+    let d = duffing::DuffingUncertaintyParams::default();
+    Trajectory {
+        z1_initial_norm: z0[0].abs(),
+        z0,
+        truth: PlantParams::Duffing(truth),
+        uncertainty: Uncertainty::Duffing(duffing::DuffingUncertaintyParams {
+            amplitude: k * d.amplitude,
+            sin_gain: k * d.sin_gain,
+            product_gain: k * d.product_gain,
+            input_gain: k * d.input_gain,
+            ..d
+        }),
+        time_scale: time_scaled.then(|| 1.0 + 0.5 * g.next()),
+    }
+}
+
+/// The same trajectory through the scalar library path.
+fn scalar(design: &Design, tr: &Trajectory, hz: &Horizon) -> SimOutcome {
+    let mut opts = SimOptions::new(hz.t0, hz.t_final, hz.dt_out);
+    opts.divergence_bound = hz.divergence_bound;
+    match (tr.truth, tr.uncertainty) {
+        (PlantParams::Lorenz([a, b, c]), Uncertainty::Lorenz(u)) => {
+            let z0 = [tr.z0[0], tr.z0[1], tr.z0[2]];
+            let law =
+                PaperAsta::with_safeguards(2, design.law.gains, design.law.safeguards).unwrap();
+            let ctl = SlidingModeController::new(
+                NonlinearSurface::paper_lorenz(z0).unwrap(),
+                lorenz::paper_model(),
+                law,
+            )
+            .unwrap();
+            let p = lorenz::LorenzParams { a, b, c, z0 };
+            let model = p.model().unwrap();
+            let dist = u.disturbance().unwrap();
+            let mut rk = Rk4::new(H, 6).unwrap();
+            match tr.time_scale {
+                Some(k) => simulate(
+                    UncertainPlant::new(model, TimeScaled::new(dist, k)).unwrap(),
+                    ctl,
+                    &mut rk,
+                    &z0,
+                    &opts,
+                ),
+                None => simulate(
+                    UncertainPlant::new(model, dist).unwrap(),
+                    ctl,
+                    &mut rk,
+                    &z0,
+                    &opts,
+                ),
+            }
+            .unwrap()
+        }
+        (PlantParams::Duffing([c1, c2, l, omega]), Uncertainty::Duffing(u)) => {
+            let z0 = [tr.z0[0], tr.z0[1]];
+            let ctl = SlidingModeController::new(
+                NonlinearSurface::paper_duffing(z0).unwrap(),
+                duffing::paper_model(),
+                PaperAsta::new(1, design.law.gains).unwrap(),
+            )
+            .unwrap();
+            let p = duffing::DuffingParams {
+                c1,
+                c2,
+                l,
+                omega,
+                z0,
+            };
+            let model = p.model().unwrap();
+            let dist = u.disturbance().unwrap();
+            let mut rk = Rk4::new(H, 4).unwrap();
+            match tr.time_scale {
+                Some(k) => simulate(
+                    UncertainPlant::new(model, TimeScaled::new(dist, k)).unwrap(),
+                    ctl,
+                    &mut rk,
+                    &z0,
+                    &opts,
+                ),
+                None => simulate(
+                    UncertainPlant::new(model, dist).unwrap(),
+                    ctl,
+                    &mut rk,
+                    &z0,
+                    &opts,
+                ),
+            }
+            .unwrap()
+        }
+        _ => unreachable!("test trajectories carry their system's uncertainty"),
+    }
+}
+
+fn no_wall(m: &Metrics) -> Metrics {
+    Metrics {
+        wall_seconds: 0.0,
+        ..m.clone()
+    }
+}
+
+/// Every figure of a lane equals the scalar run's, bit for bit (NaN = NaN).
+fn assert_same(lane: &LaneResult, o: &SimOutcome, what: &str) {
+    assert_eq!(lane.status, LaneStatus::Completed, "{what}");
+    assert!(o.stop.is_completed(), "{what}: scalar {:?}", o.stop);
+    assert_eq!(no_wall(&lane.metrics), no_wall(&o.metrics), "{what}");
+    assert_eq!(lane.t_reached.to_bits(), o.t_reached.to_bits(), "{what}");
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&lane.final_z), bits(&o.final_z), "{what}");
+    assert_eq!(bits(&lane.final_w), bits(&o.final_w), "{what}");
+    let conv = smc_sim::metrics::convergence_time(&o.record, 0.5);
+    assert_eq!(lane.extra_convergence[1], conv, "{what}");
+    // the figures within 1e-12 relative (implied by the equality above)
+    let m = &lane.metrics;
+    for (a, b) in [
+        (m.iae, o.metrics.iae),
+        (m.itae, o.metrics.itae),
+        (m.control_energy, o.metrics.control_energy),
+    ] {
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "{what}: {a} vs {b}");
+    }
+}
+
+#[test]
+fn lorenz_lanes_equal_scalar_runs() {
+    let mut g = Lcg(11);
+    let trajs: Vec<Trajectory> = (0..11).map(|i| lorenz_traj(&mut g, i % 3 == 0)).collect();
+    let d = lorenz_design(AdaptationSafeguards::default());
+    let hz = horizon(0.6, 1e6);
+    let lanes = smc_batch::run(&d, &trajs, &hz).unwrap();
+    for (i, (l, tr)) in lanes.iter().zip(&trajs).enumerate() {
+        assert_same(l, &scalar(&d, tr, &hz), &format!("lorenz {i}"));
+    }
+    assert!(lanes.iter().any(|l| l.metrics.reaching_time.is_some()));
+    // every group width: the same bits
+    for w in [2, 4, 16] {
+        assert_eq!(
+            smc_batch::run_with_width(&d, &trajs, &hz, Some(w))
+                .unwrap()
+                .iter()
+                .map(|r| no_wall(&r.metrics))
+                .collect::<Vec<_>>(),
+            lanes
+                .iter()
+                .map(|r| no_wall(&r.metrics))
+                .collect::<Vec<_>>(),
+            "width {w}"
+        );
+    }
+}
+
+#[test]
+fn lorenz_with_safeguards_equals_scalar() {
+    let sg = AdaptationSafeguards {
+        dead_zone: 0.05,
+        leakage: 0.5,
+        leakage_target: None,
+        kappa_max: 1.3,
+    };
+    let mut g = Lcg(5);
+    let trajs: Vec<Trajectory> = (0..5).map(|_| lorenz_traj(&mut g, false)).collect();
+    let d = lorenz_design(sg);
+    let hz = horizon(0.5, 1e6);
+    let lanes = smc_batch::run(&d, &trajs, &hz).unwrap();
+    for (i, (l, tr)) in lanes.iter().zip(&trajs).enumerate() {
+        assert_same(l, &scalar(&d, tr, &hz), &format!("safeguarded lorenz {i}"));
+    }
+}
+
+#[test]
+fn duffing_lanes_equal_scalar_runs() {
+    let mut g = Lcg(3);
+    let trajs: Vec<Trajectory> = (0..9).map(|i| duffing_traj(&mut g, i % 2 == 0)).collect();
+    let d = duffing_design();
+    let hz = horizon(0.8, 1e6);
+    let lanes = smc_batch::run(&d, &trajs, &hz).unwrap();
+    for (i, (l, tr)) in lanes.iter().zip(&trajs).enumerate() {
+        assert_same(l, &scalar(&d, tr, &hz), &format!("duffing {i}"));
+    }
+}
+
+#[test]
+fn failing_lanes_are_masked_and_reported_alone() {
+    let mut g = Lcg(17);
+    let good: Vec<Trajectory> = (0..6).map(|_| lorenz_traj(&mut g, false)).collect();
+    // non-finite: a Prandtl number so large that the state overflows in the first step
+    let mut overflow = good[0].clone();
+    overflow.truth = PlantParams::Lorenz([1e300, 60.0, 10.0 / 3.0]);
+    // divergence: a start close to the bound and an uncertainty a hundred times the paper's
+    let mut diverge = good[1].clone();
+    diverge.z0 = vec![4.0, 25.0, -25.0];
+    diverge.z1_initial_norm = 4.0;
+    if let Uncertainty::Lorenz(u) = &mut diverge.uncertainty {
+        u.scale *= 100.0;
+    }
+    // setup: ‖z(0)‖ beyond the bound
+    let mut setup = good[2].clone();
+    setup.z0 = vec![1.0, 100.0, 0.0];
+    let mixed = vec![
+        good[0].clone(),
+        overflow.clone(),
+        good[1].clone(),
+        diverge.clone(),
+        good[2].clone(),
+        good[3].clone(),
+        setup,
+        good[4].clone(),
+        good[5].clone(),
+    ];
+    let d = lorenz_design(AdaptationSafeguards::default());
+    let hz = horizon(0.4, 40.0);
+    let res = smc_batch::run(&d, &mixed, &hz).unwrap();
+    let alone = smc_batch::run(&d, &good, &hz).unwrap();
+    let good_at = [0, 2, 4, 5, 7, 8];
+    for (k, &j) in good_at.iter().enumerate() {
+        assert_eq!(
+            no_wall(&res[j].metrics),
+            no_wall(&alone[k].metrics),
+            "good lane {j}"
+        );
+        assert_same(
+            &res[j],
+            &scalar(&d, &good[k], &hz),
+            &format!("good lane {j}"),
+        );
+    }
+    // the failures, each with its own cause, agreeing with the scalar path's fault class
+    match &res[1].status {
+        LaneStatus::Failed(LaneFault::NonFinite { .. }) => {}
+        s => panic!("overflow lane: {s:?}"),
+    }
+    let o = scalar(&d, &overflow, &hz);
+    assert!(
+        matches!(o.stop, StopReason::Fault(smc_sim::Fault::NonFinite { .. })),
+        "{:?}",
+        o.stop
+    );
+    match &res[3].status {
+        LaneStatus::Failed(LaneFault::Diverged { t, norm }) => {
+            assert!(*norm > 40.0);
+            let o = scalar(&d, &diverge, &hz);
+            match o.stop {
+                StopReason::Fault(smc_sim::Fault::Diverged { t: ts, .. }) => assert_eq!(*t, ts),
+                s => panic!("scalar diverging run: {s:?}"),
+            }
+        }
+        s => panic!("diverging lane: {s:?}"),
+    }
+    assert!(
+        matches!(res[6].status, LaneStatus::Failed(LaneFault::Setup(_))),
+        "{:?}",
+        res[6].status
+    );
+}
+
+#[test]
+fn unsupported_inputs_are_refused() {
+    let d = lorenz_design(AdaptationSafeguards::default());
+    let mut g = Lcg(1);
+    let mut t = lorenz_traj(&mut g, false);
+    t.z0.pop();
+    assert!(smc_batch::run(&d, &[t], &horizon(0.1, 1e6)).is_err());
+    let t = duffing_traj(&mut g, false);
+    assert!(smc_batch::run(&d, &[t], &horizon(0.1, 1e6)).is_err());
+    let t = lorenz_traj(&mut g, false);
+    assert!(smc_batch::run(&d, &[t.clone()], &horizon(-1.0, 1e6)).is_err());
+    assert!(smc_batch::run_with_width(&d, &[t], &horizon(0.1, 1e6), Some(3)).is_err());
+    assert!([4, 8].contains(&smc_batch::lane_width()));
+}
