@@ -455,6 +455,11 @@ pub fn build_smc_on(
 /// The controller options of the scenario: the actuator's saturation and anti-windup.
 pub fn controller_options(sc: &Scenario) -> ControllerOptions {
     let mut options = ControllerOptions::default();
+    if let (crate::spec::Discretisation::Implicit, Mode::Sampled { ts }) =
+        (sc.simulation.discretisation, sc.simulation.mode)
+    {
+        options.discretisation = smc_control::Discretisation::Implicit { sample_period: ts };
+    }
     if let Some(a) = &sc.actuator {
         options.saturation = Some(Saturation {
             u_max: a.u_max,
