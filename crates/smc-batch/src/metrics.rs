@@ -167,6 +167,7 @@ impl<const M: usize> Acc<M> {
             accepted_steps: c.accepted_steps,
             rejected_steps: c.rejected_steps,
             wall_seconds: c.wall_seconds,
+            sliding: None,
         };
         let extra = self.extra.iter().map(|x| x.finish(tl, len).time).collect();
         (m, extra)

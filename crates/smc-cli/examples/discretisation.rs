@@ -156,6 +156,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                     series: s_series,
                     x_is_time: true,
                     y_range: Some((-16.5, 1.5)),
+                    markers: Vec::new(),
                 },
                 Panel {
                     caption: "adaptive gain κ̂ (eq. 28)".into(),
@@ -164,6 +165,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                     series: k_series,
                     x_is_time: true,
                     y_range: None,
+                    markers: Vec::new(),
                 },
             ],
         );

@@ -69,6 +69,9 @@ impl StepperConfig {
 /// Each [`Stepper`] method is a `match` forwarding to the inner stepper, so results and
 /// statistics are bit-identical to using that stepper directly. Code that knows its method
 /// at compile time should still use the concrete type.
+// One stepper is built per run and stepped millions of times: boxing the large Dormand–Prince
+// variant would save a few hundred bytes once and add an indirection to every step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum AnyStepper {
     /// Forward Euler.
