@@ -182,6 +182,10 @@ fn a_bad_tune_table_names_its_key() {
         let mut t: toml::Table = LORENZ_TUNE.parse().unwrap();
         let extra: toml::Table = edit.parse().unwrap();
         let tune = t["tune"].as_table_mut().unwrap();
+        if key == "tune.cost.u_over_limit" {
+            // the shipped file sets the limit; this case is the term without it
+            tune.remove("u_limit");
+        }
         for (k, v) in extra["tune"].as_table().unwrap() {
             let sub = tune
                 .entry(k.clone())
