@@ -380,7 +380,7 @@ fn unsupported_inputs_are_refused() {
     let t = duffing_traj(&mut g, false);
     assert!(smc_batch::run(&d, &[t], &horizon(0.1, 1e6)).is_err());
     let t = lorenz_traj(&mut g, false);
-    assert!(smc_batch::run(&d, &[t.clone()], &horizon(-1.0, 1e6)).is_err());
+    assert!(smc_batch::run(&d, std::slice::from_ref(&t), &horizon(-1.0, 1e6)).is_err());
     assert!(smc_batch::run_with_width(&d, &[t], &horizon(0.1, 1e6), Some(3)).is_err());
     assert!([4, 8].contains(&smc_batch::lane_width()));
 }

@@ -588,7 +588,7 @@ pub enum Mode {
 /// Horizon, output grid and initial condition.
 ///
 /// `Debug` is written out so that the default `discretisation` (explicit) is not rendered: the
-/// sweep identity ([`crate::sweep::identity`]) of every scenario that does not set it stays
+/// sweep identity ([`crate::sweep::identity()`]) of every scenario that does not set it stays
 /// what it was before the key existed (old shards still merge).
 #[derive(Clone, PartialEq)]
 pub struct SimulationSpec {

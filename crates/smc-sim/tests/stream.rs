@@ -19,7 +19,10 @@ fn bits(m: &Metrics) -> String {
     format!("{m:?}")
 }
 
-fn both(rows: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)], kappa: bool) -> (Metrics, Metrics) {
+/// One grid row: t, z, u, s, w.
+type Row = (f64, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn both(rows: &[Row], kappa: bool) -> (Metrics, Metrics) {
     let (n, m, q) = (rows[0].1.len(), rows[0].2.len(), rows[0].4.len());
     let labels = (0..q)
         .map(|i| smc_core::StateLabel {

@@ -478,14 +478,12 @@ impl Compiler<'_> {
     fn pow(&mut self, a: u32, b: u32) -> u32 {
         match (self.known(a), self.known(b)) {
             (Some(x), Some(y)) => self.constant(pow(x, y)),
-            (_, Some(y)) if y == 2.0 => {
-                self.emit(Key::Bin(BinOp::Mul as u8, a, a), |d| Ins::Mul(d, a, a))
-            }
-            (_, Some(y)) if y == 3.0 => {
+            (_, Some(2.0)) => self.emit(Key::Bin(BinOp::Mul as u8, a, a), |d| Ins::Mul(d, a, a)),
+            (_, Some(3.0)) => {
                 let sq = self.emit(Key::Bin(BinOp::Mul as u8, a, a), |d| Ins::Mul(d, a, a));
                 self.emit(Key::Bin(BinOp::Mul as u8, sq, a), |d| Ins::Mul(d, sq, a))
             }
-            (_, Some(y)) if y == 1.0 => a,
+            (_, Some(1.0)) => a,
             (_, Some(y)) if y.fract() == 0.0 && y.abs() <= i32::MAX as f64 => {
                 let i = y as i32;
                 self.emit(Key::Powi(a, i), |d| Ins::Powi(d, a, i))

@@ -73,7 +73,7 @@ fn variables_functions_and_constants() {
         eval1("norm(3, 4) + abs(z2) + pi - pi + e - e", t, &z, &u, &s),
         5.0 + 1.2 + PI - PI + E - E
     );
-    assert_eq!(eval1("exp(ln(z3)) - z3", t, &z, &u, &s).abs() < 1e-15, true);
+    assert!(eval1("exp(ln(z3)) - z3", t, &z, &u, &s).abs() < 1e-15);
     assert_eq!(
         eval1(
             "log10(1000) + cbrt(27) + floor(z2) + ceil(z2)",

@@ -374,7 +374,7 @@ fn surface_variables(
         });
     }
     // Fixed order: Υ, Λ, Γ entries row-major, then α.
-    out.sort_by(|a, b| order(&a.target).cmp(&order(&b.target)));
+    out.sort_by_key(|a| order(&a.target));
     Ok(out)
 }
 
@@ -526,7 +526,7 @@ impl TuneSpec {
                 .invalid("tune.particles", "a swarm needs at least 2 particles"));
         }
         let draw_seed = raw.draw_seed.unwrap_or(0);
-        let holdout_seed = raw.holdout_seed.unwrap_or(draw_seed ^ 0x5EED_0F_4E1D_0u64);
+        let holdout_seed = raw.holdout_seed.unwrap_or(draw_seed ^ 0x05EE_D0F4_E1D0_u64);
         if holdout_seed == draw_seed {
             return Err(sc.source.invalid(
                 "tune.holdout_seed",
