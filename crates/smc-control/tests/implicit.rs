@@ -347,9 +347,15 @@ proptest! {
         } else {
             prop_assert!(v1 <= c + ts * big_delta + slack, "band: {v0} → {v1}");
         }
-        // κ̂ is monotone without leakage and grows by exactly Ts ‖QB*‖ x/(2δ)
+        // κ̂ is monotone without leakage and grows by exactly Ts ‖QB*‖ x/(2δ); when the sample
+        // ends on the surface (‖p‖ ≤ c: ŝ⁺ = 0, x = 0 in closed form) it does not move at all —
+        // there the x recomputed from s − Ts r is rounding noise of a cancellation, not x
         let dk = w1[m] - kappa;
-        prop_assert!((dk - ts * qb * x / (2.0 * delta)).abs() <= 1e-12 * (1.0 + kappa));
+        if norm(&p0) <= c {
+            prop_assert!(dk == 0.0, "on the surface Δκ̂ = {dk}");
+        } else {
+            prop_assert!((dk - ts * qb * x / (2.0 * delta)).abs() <= 1e-12 * (1.0 + kappa), "Δκ̂ {dk}");
+        }
     }
 }
 
