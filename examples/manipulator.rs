@@ -8,7 +8,7 @@
 
 use std::error::Error;
 
-use nalgebra::{Matrix2, U2, U4};
+use nalgebra::Matrix2;
 use smc::control::{PaperAsta, PaperAstaGains, SlidingModeController};
 use smc::integrate::Rk4;
 use smc::plant::systems::manipulator::{ManipulatorParams, ManipulatorUncertaintyParams};
@@ -18,7 +18,9 @@ use smc::surface::{InitialState, NonlinearSurface};
 fn main() -> Result<(), Box<dyn Error>> {
     let arm = ManipulatorParams::default(); // uniform rods: 1 kg, 1 m, I = m l²/12
     let z0 = arm.initial_state::<f64>(); // q = [1.0, −0.8] rad, at rest
-    let surface = NonlinearSurface::<f64, U4, U2>::new(
+    let model = arm.model()?; // the surface's sizes are the model's (ModelDims)
+    let surface = NonlinearSurface::for_model(
+        &model,
         &Matrix2::from_diagonal_element(2.0), // Υ
         &Matrix2::from_diagonal_element(0.5), // Λ
         &Matrix2::from_diagonal_element(0.1), // Γ
@@ -32,7 +34,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         delta: 2.0,
         kappa_hat0: 1.0,
     };
-    let controller = SlidingModeController::new(surface, arm.model()?, PaperAsta::new(2, gains)?)?;
+    let controller = SlidingModeController::new(surface, model, PaperAsta::new(2, gains)?)?;
     let truth = arm.truth(&ManipulatorUncertaintyParams::default())?;
 
     let mut sim = Simulation::new(truth, controller, &SimOptions::new(0.0, 5.0, 1e-3))?;

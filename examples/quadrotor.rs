@@ -9,7 +9,7 @@
 
 use std::error::Error;
 
-use nalgebra::{Matrix3, U3, U6};
+use nalgebra::Matrix3;
 use smc::control::{PaperAsta, PaperAstaGains, SlidingModeController};
 use smc::integrate::Rk4;
 use smc::plant::systems::quadrotor::{QuadrotorParams, QuadrotorUncertaintyParams};
@@ -18,7 +18,9 @@ use smc::surface::{InitialState, NonlinearSurface};
 
 fn run(z0: [f64; 6], t_final: f64) -> Result<SimOutcome, Box<dyn Error>> {
     let quad = QuadrotorParams::default(); // OS4 inertia, min_cos_pitch = 0.1
-    let surface = NonlinearSurface::<f64, U6, U3>::new(
+    let model = quad.model()?; // the surface's sizes are the model's (ModelDims)
+    let surface = NonlinearSurface::for_model(
+        &model,
         &Matrix3::from_diagonal_element(2.0), // Υ
         &Matrix3::from_diagonal_element(0.5), // Λ
         &Matrix3::from_diagonal_element(0.1), // Γ
@@ -32,7 +34,7 @@ fn run(z0: [f64; 6], t_final: f64) -> Result<SimOutcome, Box<dyn Error>> {
         delta: 200.0,
         kappa_hat0: 1.0,
     };
-    let controller = SlidingModeController::new(surface, quad.model()?, PaperAsta::new(3, gains)?)?;
+    let controller = SlidingModeController::new(surface, model, PaperAsta::new(3, gains)?)?;
     let truth = quad.truth(&QuadrotorUncertaintyParams::default())?;
     let mut sim = Simulation::new(truth, controller, &SimOptions::new(0.0, t_final, 1e-3))?;
     let mut rk4 = Rk4::new(1e-4, sim.ode_dim())?;

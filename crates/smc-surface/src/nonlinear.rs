@@ -4,7 +4,7 @@ use nalgebra::allocator::Allocator;
 #[cfg(feature = "std")]
 use nalgebra::Dyn;
 use nalgebra::{Const, DefaultAllocator, Dim, Matrix, MatrixViewMut, OMatrix, RawStorage};
-use smc_core::{FractionalPower, Real, SlidingSurface};
+use smc_core::{FractionalPower, ModelDims, Real, SlidingSurface};
 
 use crate::util::{
     check_alpha, check_matrix, check_scalar, check_slice, pad, resolve_dims, Radial,
@@ -166,6 +166,49 @@ where
         };
         s.rebuild_lin();
         Ok(s)
+    }
+
+    /// [`Self::new`] for the model the surface will be used with: the dimension types `N`, `M`
+    /// are the model's ([`ModelDims`]), so they are inferred and need no turbofish
+    /// (`NonlinearSurface::for_model(&model, &Υ, &Λ, &Γ, α, InitialState::Z(&z0))`), and the
+    /// model's (n, m) is checked against Υ's shape (m × (n − m)) first.
+    ///
+    /// # Errors
+    /// Those of [`Self::new`], and [`SurfaceError::Shape`] for `upsilon` when its shape is
+    /// not m × (n − m) for the model's (n, m).
+    pub fn for_model<Mo, R1, C1, S1, R2, C2, S2, R3, C3, S3>(
+        model: &Mo,
+        upsilon: &Matrix<T, R1, C1, S1>,
+        lambda: &Matrix<T, R2, C2, S2>,
+        gamma: &Matrix<T, R3, C3, S3>,
+        alpha: T,
+        initial: InitialState<'_, T>,
+    ) -> Result<Self, SurfaceError>
+    where
+        Mo: ModelDims<N = N, M = M>,
+        R1: Dim,
+        C1: Dim,
+        S1: RawStorage<T, R1, C1>,
+        R2: Dim,
+        C2: Dim,
+        S2: RawStorage<T, R2, C2>,
+        R3: Dim,
+        C3: Dim,
+        S3: RawStorage<T, R3, C3>,
+    {
+        let (n, m) = model.dims();
+        let (n, m) = (n.value(), m.value());
+        let expected_cols = n.saturating_sub(m);
+        if upsilon.nrows() != m || upsilon.ncols() != expected_cols {
+            return Err(SurfaceError::Shape {
+                param: "upsilon",
+                rows: upsilon.nrows(),
+                cols: upsilon.ncols(),
+                expected_rows: m,
+                expected_cols,
+            });
+        }
+        Self::new(upsilon, lambda, gamma, alpha, initial)
     }
 
     fn rebuild_lin(&mut self) {
