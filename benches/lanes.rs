@@ -9,7 +9,9 @@
 //! * `library_scalar`: `smc_sim::simulate` per trajectory with the fixed-size controller (the
 //!   library's scalar path, metrics included);
 //! * `lane_engine_w{4,8}` and `lane_engine_auto`: `smc_batch::run` over the batch (groups of
-//!   4, 8 or the host's width; setup, output-grid metrics and fault checks included).
+//!   4, 8 or the host's width; setup, output-grid metrics and fault checks included);
+//! * `lane_engine_auto_poly`: the same with `LaneMath::Polynomial` (the uncertainty's per-lane
+//!   `cos z1` in the vector registers instead of one libm call per lane; not the scalar bits).
 //!
 //! Criterion's "thrpt" is trajectory-steps per second; ns per trajectory-step = 1e9 / thrpt.
 //!
@@ -19,7 +21,9 @@ mod common;
 
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use smc::batch::{Design, Horizon, LawParams, PlantParams, SurfaceParams, Trajectory, Uncertainty};
+use smc::batch::{
+    Design, Horizon, LaneMath, LawParams, PlantParams, SurfaceParams, Trajectory, Uncertainty,
+};
 use smc::control::{AdaptationSafeguards, PaperAstaGains};
 use smc::integrate::Rk4;
 use smc::plant::systems::lorenz;
@@ -138,13 +142,14 @@ fn lanes(c: &mut Criterion) {
             }
         })
     });
-    for (name, w) in [
-        ("lane_engine_w4", Some(4)),
-        ("lane_engine_w8", Some(8)),
-        ("lane_engine_auto", None),
+    for (name, w, math) in [
+        ("lane_engine_w4", Some(4), LaneMath::Libm),
+        ("lane_engine_w8", Some(8), LaneMath::Libm),
+        ("lane_engine_auto", None, LaneMath::Libm),
+        ("lane_engine_auto_poly", None, LaneMath::Polynomial),
     ] {
         g.bench_function(name, |b| {
-            b.iter(|| black_box(smc::batch::run_with_width(&d, &trajs, &hz, w).unwrap()))
+            b.iter(|| black_box(smc::batch::run_with(&d, &trajs, &hz, w, math).unwrap()))
         });
     }
     g.finish();

@@ -10,8 +10,8 @@ use crate::kernel::{Ctl, DuffingLanes, LanePlant, LorenzLanes, Pow, TimeScale, Y
 use crate::lane::L;
 use crate::metrics::Acc;
 use crate::{
-    BatchError, Design, Horizon, LaneFault, LaneResult, LaneStatus, PlantParams, Trajectory,
-    Uncertainty,
+    BatchError, Design, Horizon, LaneFault, LaneMath, LaneResult, LaneStatus, PlantParams,
+    Trajectory, Uncertainty,
 };
 
 /// The lane-group width [`run`] uses on this host: 8 where the vector unit holds 4 f64
@@ -63,6 +63,21 @@ pub fn run_with_width(
     horizon: &Horizon,
     width: Option<usize>,
 ) -> Result<Vec<LaneResult>, BatchError> {
+    run_with(design, trajs, horizon, width, LaneMath::Libm)
+}
+
+/// [`run_with_width`] with a choice of how the per-lane `sin` and `cos` are evaluated
+/// ([`LaneMath`]). Every width gives the same bits for a given `math`.
+///
+/// # Errors
+/// As [`run_with_width`].
+pub fn run_with(
+    design: &Design,
+    trajs: &[Trajectory],
+    horizon: &Horizon,
+    width: Option<usize>,
+    math: LaneMath,
+) -> Result<Vec<LaneResult>, BatchError> {
     if let Some(w) = width {
         if ![2, 4, 8, 16].contains(&w) {
             return Err(BatchError::Unsupported(format!(
@@ -70,7 +85,7 @@ pub fn run_with_width(
             )));
         }
     }
-    let prep = Prepared::new(design, trajs, horizon)?;
+    let prep = Prepared::new(design, trajs, horizon, math)?;
     Ok(Arch::new().dispatch(Job { p: &prep, width }))
 }
 
@@ -82,6 +97,7 @@ struct Prepared<'a> {
     vo: ValidOptions,
     pow: Pow,
     eps_factor: f64,
+    math: LaneMath,
 }
 
 fn unsupported<T>(msg: impl Into<String>) -> Result<T, BatchError> {
@@ -93,6 +109,7 @@ impl<'a> Prepared<'a> {
         design: &'a Design,
         trajs: &'a [Trajectory],
         horizon: &'a Horizon,
+        math: LaneMath,
     ) -> Result<Self, BatchError> {
         let (n, m) = design.nominal.dims();
         let sp = &design.surface;
@@ -151,6 +168,7 @@ impl<'a> Prepared<'a> {
             vo,
             pow: Pow::new(sp.alpha),
             eps_factor: sp.epsilon.powf(sp.alpha - 1.0),
+            math,
         })
     }
 
@@ -249,6 +267,7 @@ impl<'a> Prepared<'a> {
             same_model,
             unc,
             ts: self.time_scale(idx),
+            poly: self.math == LaneMath::Polynomial,
         })
     }
 
@@ -299,6 +318,7 @@ impl<'a> Prepared<'a> {
             omega_uniform,
             unc,
             ts: self.time_scale(idx),
+            poly: self.math == LaneMath::Polynomial,
         })
     }
 

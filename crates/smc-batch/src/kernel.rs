@@ -407,6 +407,8 @@ pub(crate) struct LorenzLanes<const W: usize> {
     /// `(s_power, scale, G)` per lane; None: no uncertainty (`NoDisturbance`).
     pub unc: Option<(f64, L<W>, [[L<W>; 2]; 2])>,
     pub ts: TimeScale<W>,
+    /// Per-lane `sin`/`cos` by the vectorised polynomial instead of libm ([`crate::LaneMath`]).
+    pub poly: bool,
 }
 
 /// `add_a_z` of `RegularFormModel::drift` for the Lorenz A* and f = [−z1 z3, z1 z2].
@@ -468,13 +470,13 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
             }
             TimeScale::PerLane(kt) => {
                 let tt = kt * L::splat(t);
-                ((L::splat(2.0) * tt).map(f64::sin), tt / L::splat(6.0))
+                (lane_sin(L::splat(2.0) * tt, self.poly), tt / L::splat(6.0))
             }
         };
         let (x1, x2, x3) = (z1, z2[0], z2[1]);
         let half = L::splat(0.5) * x1 * x1;
         let phi0 = half + s2t * x1 + L::splat(0.2) * x2 + x3 + t6 + s2t * s2t;
-        let phi1 = half + L::splat(0.3) * x1.map(f64::cos) + L::splat(0.5) * x2 * x3;
+        let phi1 = half + L::splat(0.3) * lane_cos(x1, self.poly) + L::splat(0.5) * x2 * x3;
         let sk = *scale * k;
         [
             sk * phi0 + g[0][0] * u[0] + g[0][1] * u[1],
@@ -496,6 +498,28 @@ pub(crate) struct DuffingLanes<const W: usize> {
     /// `(A, ν, k_s, k_p, g)`, A, k_s, k_p, g per lane; None: no uncertainty.
     pub unc: Option<(L<W>, f64, L<W>, L<W>, L<W>)>,
     pub ts: TimeScale<W>,
+    /// Per-lane `sin`/`cos` by the vectorised polynomial instead of libm ([`crate::LaneMath`]).
+    pub poly: bool,
+}
+
+/// Per-lane `sin` by libm or, with `poly`, by the vectorised polynomial.
+#[inline(always)]
+fn lane_sin<const W: usize>(x: L<W>, poly: bool) -> L<W> {
+    if poly {
+        x.sin_poly()
+    } else {
+        x.map(f64::sin)
+    }
+}
+
+/// Per-lane `cos` by libm or, with `poly`, by the vectorised polynomial.
+#[inline(always)]
+fn lane_cos<const W: usize>(x: L<W>, poly: bool) -> L<W> {
+    if poly {
+        x.cos_poly()
+    } else {
+        x.map(f64::cos)
+    }
 }
 
 /// `RegularFormModel::drift` for the Duffing A* and f = −z1³ + l cos(ω t) (`lcos` = l cos ωt).
@@ -536,7 +560,7 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         let cos = if self.omega_uniform {
             L::splat((om.0[0] * t).cos())
         } else {
-            (om * L::splat(t)).map(f64::cos)
+            lane_cos(om * L::splat(t), self.poly)
         };
         duffing_drift(c1, c2, l * cos, z1, z2[0])
     }
@@ -547,8 +571,8 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         };
         let cos = match self.ts {
             TimeScale::Uniform(k) => L::splat((nu * (k * t)).cos()),
-            TimeScale::PerLane(k) => (L::splat(*nu) * (k * L::splat(t))).map(f64::cos),
+            TimeScale::PerLane(k) => lane_cos(L::splat(*nu) * (k * L::splat(t)), self.poly),
         };
-        [*amp * cos + *ks * z1.map(f64::sin) + *kp * z1 * z2[0] + *g * u[0]]
+        [*amp * cos + *ks * lane_sin(z1, self.poly) + *kp * z1 * z2[0] + *g * u[0]]
     }
 }

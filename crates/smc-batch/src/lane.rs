@@ -106,6 +106,86 @@ impl<const W: usize> L<W> {
         }
         Mask(r)
     }
+    /// Lane-wise `sin x` by a branch-free polynomial the compiler vectorises (see
+    /// [`L::sin_cos_poly`]); not the libm bits.
+    #[inline(always)]
+    pub fn sin_poly(self) -> Self {
+        self.sin_cos_poly(false)
+    }
+    /// Lane-wise `cos x` by a branch-free polynomial the compiler vectorises (see
+    /// [`L::sin_cos_poly`]); not the libm bits.
+    #[inline(always)]
+    pub fn cos_poly(self) -> Self {
+        self.sin_cos_poly(true)
+    }
+    /// `sin x` (or `cos x` with `cos`) per lane without a libm call: the argument is reduced
+    /// to `r ∈ [−π/4, π/4]` with `x = jπ/2 + r` by a Cody–Waite split of π/2 into three parts
+    /// of 33 significant bits (so `j·Pᵢ` is exact for `|j| < 2^20` and the first two
+    /// subtractions are exact) and a fourth for the rest, then the minimax
+    /// polynomials of sin and cos on `[−π/4, π/4]` (the coefficients of Sun's fdlibm
+    /// `__kernel_sin` / `__kernel_cos`, degree 13 and 14) are both evaluated and the quadrant
+    /// `j mod 4` picks one and its sign by bit masks. `j` is rounded with the 1.5·2^52 shift,
+    /// whose low mantissa bits are `j mod 4`, so nothing leaves the vector registers. Lanes with
+    /// `|x| > 1e5` or non-finite `x` are recomputed by libm afterwards (a rare per-lane branch).
+    /// Accuracy against libm, measured in this crate's tests: ≤ 2 ulp on random arguments up to
+    /// 1e5 and next to multiples of π/2 (the reduced argument is rounded to one double, where
+    /// fdlibm carries a second one).
+    /// No operation is fused, so the bits are the same on every instruction set.
+    #[inline(always)]
+    pub fn sin_cos_poly(self, cos: bool) -> Self {
+        const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
+        const P1: f64 = 1.570_796_326_734_125_614_17e0;
+        const P2: f64 = 6.077_100_506_303_965_976_60e-11;
+        const P3: f64 = 2.022_266_248_711_166_455_80e-21;
+        const P4: f64 = 8.478_427_660_368_899_569_97e-32; // π/2 − P1 − P2 − P3
+        const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+        const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+        const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+        const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+        const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+        const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+        const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+        const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+        const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+        const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+        const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+        const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+        let mut out = [0.0; W];
+        let mut wide = 0u64;
+        for i in 0..W {
+            let x = self.0[i];
+            // lanes outside the reduction's range get a finite stand-in, fixed below
+            let big = !(x.abs() <= 1e5);
+            wide |= big as u64;
+            let x = if big { 0.0 } else { x };
+            let shifted = x * core::f64::consts::FRAC_2_PI + SHIFT;
+            let q = shifted.to_bits();
+            let j = shifted - SHIFT;
+            let r = (((x - j * P1) - j * P2) - j * P3) - j * P4;
+            let z = r * r;
+            let sin = r + (z * r) * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+            let w4 = z * z;
+            let rc = z * (C1 + z * (C2 + z * C3)) + (w4 * w4) * (C4 + z * (C5 + z * C6));
+            let hz = 0.5 * z;
+            let one_hz = 1.0 - hz;
+            let cosr = one_hz + (((1.0 - one_hz) - hz) + z * rc);
+            // sin x = sin r, cos r, −sin r, −cos r for k = j mod 4 = 0..3, and
+            // cos x = sin(x + π/2): the same table one quadrant on
+            let k = if cos { q.wrapping_add(1) } else { q };
+            let odd = 0u64.wrapping_sub(k & 1);
+            let v = (cosr.to_bits() & odd) | (sin.to_bits() & !odd);
+            out[i] = f64::from_bits(v ^ ((k & 2) << 62));
+        }
+        if wide != 0 {
+            for i in 0..W {
+                let x = self.0[i];
+                if !(x.abs() <= 1e5) {
+                    out[i] = if cos { x.cos() } else { x.sin() };
+                }
+            }
+        }
+        L(out)
+    }
     cmp!(lt, <);
     cmp!(le, <=);
     cmp!(gt, >);
@@ -146,5 +226,96 @@ impl<const W: usize> Mask<W> {
     #[inline(always)]
     pub fn get(self, i: usize) -> bool {
         self.0[i] != 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::L;
+
+    /// Distance in units in the last place between two finite doubles of the same sign region.
+    fn ulps(a: f64, b: f64) -> u64 {
+        let key = |x: f64| {
+            let b = x.to_bits() as i64;
+            if b < 0 {
+                i64::MIN - b
+            } else {
+                b
+            }
+        };
+        key(a).abs_diff(key(b))
+    }
+
+    /// Largest ulp distance of the polynomial sin and cos from libm over `xs`, four lanes at a time.
+    fn worst(xs: &[f64]) -> (u64, u64) {
+        let (mut ws, mut wc) = (0, 0);
+        for c in xs.chunks_exact(4) {
+            let l = L([c[0], c[1], c[2], c[3]]);
+            let (s, co) = (l.sin_poly(), l.cos_poly());
+            for i in 0..4 {
+                ws = ws.max(ulps(s.0[i], c[i].sin()));
+                wc = wc.max(ulps(co.0[i], c[i].cos()));
+            }
+        }
+        (ws, wc)
+    }
+
+    fn uniform(n: usize, lo: f64, hi: f64, seed: u64) -> Vec<f64> {
+        let mut x = seed;
+        (0..n)
+            .map(|_| {
+                x = x
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn polynomial_sin_cos_are_within_two_ulp_of_libm_on_random_arguments() {
+        for (lo, hi, seed) in [
+            (
+                -core::f64::consts::FRAC_PI_4,
+                core::f64::consts::FRAC_PI_4,
+                1,
+            ),
+            (-10.0, 10.0, 2),
+            (-1e3, 1e3, 3),
+            (-1e5, 1e5, 4),
+        ] {
+            let (ws, wc) = worst(&uniform(200_000, lo, hi, seed));
+            assert!(
+                ws <= 2 && wc <= 2,
+                "[{lo}, {hi}]: sin {ws} ulp, cos {wc} ulp"
+            );
+        }
+    }
+
+    #[test]
+    fn polynomial_sin_cos_next_to_multiples_of_half_pi_and_at_special_values() {
+        // the doubles nearest to j·π/2 and their neighbours: the reduced argument is tiny there
+        let mut xs = Vec::new();
+        for j in 1..4000i64 {
+            let x = j as f64 * core::f64::consts::FRAC_PI_2;
+            for d in -2i64..=2 {
+                xs.push(f64::from_bits((x.to_bits() as i64 + d) as u64));
+                xs.push(-f64::from_bits((x.to_bits() as i64 + d) as u64));
+            }
+        }
+        xs.truncate(xs.len() / 4 * 4);
+        let (ws, wc) = worst(&xs);
+        println!("next to j·π/2, j < 4000: sin {ws} ulp, cos {wc} ulp");
+        assert!(ws <= 2 && wc <= 2, "sin {ws} ulp, cos {wc} ulp");
+        // exact values, subnormals, and the libm fallback for huge or non-finite lanes
+        let l = L([0.0, 1e-300, 5e-324, 2e5]);
+        assert_eq!(l.cos_poly().0[..3], [1.0, 1.0, 1.0]);
+        assert_eq!(l.sin_poly().0[1..3], [1e-300, 5e-324]);
+        assert_eq!(l.sin_poly().0[3], 2e5f64.sin());
+        let l = L([1e300, f64::INFINITY, f64::NAN, -7e5]);
+        let (s, c) = (l.sin_poly(), l.cos_poly());
+        assert_eq!(s.0[0], 1e300f64.sin());
+        assert_eq!(c.0[3], (-7e5f64).cos());
+        assert!(s.0[1].is_nan() && c.0[1].is_nan() && s.0[2].is_nan() && c.0[2].is_nan());
     }
 }

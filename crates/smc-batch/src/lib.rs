@@ -40,12 +40,29 @@ mod kernel;
 mod lane;
 mod metrics;
 
-pub use engine::{lane_width, run, run_with_width};
+pub use engine::{lane_width, run, run_with, run_with_width};
 
 use smc_control::{AdaptationSafeguards, PaperAstaGains};
 use smc_plant::systems::{duffing, lorenz};
 use smc_sim::Metrics;
 use smc_surface::JacobianForm;
+
+/// How the lanes evaluate `sin` and `cos` of per-lane arguments (the Lorenz uncertainty's
+/// `cos z1`, the Duffing uncertainty's `sin z1`, and time-dependent terms whose argument differs
+/// between lanes). A term whose argument is the same in every lane is one libm call per group
+/// either way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LaneMath {
+    /// One libm call per lane: the scalar path's bits (the default).
+    #[default]
+    Libm,
+    /// A branch-free polynomial evaluated in the vector registers (Cody–Waite reduction and
+    /// fdlibm's minimax kernels; ≤ 1 ulp from libm on random arguments, a few ulp next to
+    /// multiples of π/2, libm itself for |x| > 1e5): faster, but not the scalar path's bits,
+    /// so trajectories agree with the scalar path only to the closed loop's sensitivity to
+    /// ulp-level perturbations (docs/performance.md, "Trajectories in lanes").
+    Polynomial,
+}
 
 /// The plant's scalar parameters (nominal or truth).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -384,3 +384,104 @@ fn unsupported_inputs_are_refused() {
     assert!(smc_batch::run_with_width(&d, &[t], &horizon(0.1, 1e6), Some(3)).is_err());
     assert!([4, 8].contains(&smc_batch::lane_width()));
 }
+
+/// Relative difference, 0 for equal values (NaN-free inputs).
+fn rel(a: f64, b: f64) -> f64 {
+    if a == b {
+        0.0
+    } else {
+        (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
+    }
+}
+
+/// The relative differences of the metrics that integrate over or sample the run: IAE, ITAE,
+/// control energy, final κ̂, max |u|.
+fn metric_differences(a: &Metrics, b: &Metrics) -> [f64; 5] {
+    [
+        rel(a.iae, b.iae),
+        rel(a.itae, b.itae),
+        rel(a.control_energy, b.control_energy),
+        rel(a.final_kappa_hat.unwrap(), b.final_kappa_hat.unwrap()),
+        a.max_abs_u
+            .iter()
+            .zip(&b.max_abs_u)
+            .map(|(x, y)| rel(*x, *y))
+            .fold(0.0, f64::max),
+    ]
+}
+
+/// `LaneMath::Polynomial` changes the per-lane `sin`/`cos` by at most 2 ulp: the runs are no
+/// longer the scalar bits, and this states how far they move. The yardstick is the closed
+/// loop's own sensitivity: the same trajectories through the scalar-exact (libm) lanes with
+/// z(0) moved by one ulp. The polynomial must move every metric by no more than 10× what
+/// that one-ulp change of the initial state moves it (and the grid times not at all).
+#[test]
+fn polynomial_sin_cos_move_the_metrics_no_more_than_an_ulp_of_z0() {
+    let cases: Vec<(&str, Design, Vec<Trajectory>, Horizon)> = vec![
+        {
+            let mut g = Lcg(11);
+            let t = (0..11).map(|i| lorenz_traj(&mut g, i % 3 == 0)).collect();
+            (
+                "lorenz",
+                lorenz_design(AdaptationSafeguards::default()),
+                t,
+                horizon(2.0, 1e6),
+            )
+        },
+        {
+            let mut g = Lcg(3);
+            let t = (0..9).map(|i| duffing_traj(&mut g, i % 2 == 0)).collect();
+            ("duffing", duffing_design(), t, horizon(2.0, 1e6))
+        },
+    ];
+    let mut changed = false;
+    for (name, d, trajs, hz) in &cases {
+        let poly =
+            smc_batch::run_with(d, trajs, hz, None, smc_batch::LaneMath::Polynomial).unwrap();
+        let libm = smc_batch::run(d, trajs, hz).unwrap();
+        let nudged: Vec<Trajectory> = trajs
+            .iter()
+            .map(|t| Trajectory {
+                z0: t
+                    .z0
+                    .iter()
+                    .map(|x| f64::from_bits(x.to_bits() + 1))
+                    .collect(),
+                ..t.clone()
+            })
+            .collect();
+        let nudged = smc_batch::run(d, &nudged, hz).unwrap();
+        let (mut worst_poly, mut worst_ulp) = ([0.0f64; 5], [0.0f64; 5]);
+        for (i, ((p, l), u)) in poly.iter().zip(&libm).zip(&nudged).enumerate() {
+            assert_eq!(p.status, LaneStatus::Completed, "{name} {i}");
+            assert_eq!(
+                p.metrics.reaching_time, l.metrics.reaching_time,
+                "{name} {i}"
+            );
+            assert_eq!(
+                p.metrics.convergence_time_1e2, l.metrics.convergence_time_1e2,
+                "{name} {i}"
+            );
+            let dp = metric_differences(&p.metrics, &l.metrics);
+            let du = metric_differences(&u.metrics, &l.metrics);
+            changed |= dp.iter().any(|x| *x > 0.0);
+            for k in 0..5 {
+                worst_poly[k] = worst_poly[k].max(dp[k]);
+                worst_ulp[k] = worst_ulp[k].max(du[k]);
+            }
+        }
+        println!(
+            "{name}: worst relative change of [IAE, ITAE, energy, κ̂, max|u|]: polynomial sin/cos {worst_poly:?}, one ulp of z(0) {worst_ulp:?}"
+        );
+        for k in 0..5 {
+            assert!(
+                worst_poly[k] <= 10.0 * worst_ulp[k].max(1e-15),
+                "{name}: metric {k}: polynomial {:e} vs one ulp of z(0) {:e}",
+                worst_poly[k],
+                worst_ulp[k]
+            );
+        }
+    }
+    // the polynomial does change bits somewhere (else this test would test nothing)
+    assert!(changed);
+}
