@@ -179,4 +179,12 @@ impl Stepper for AnyStepper {
             Self::Dopri5(s) => s.stats(),
         }
     }
+
+    fn keeps_state_finite(&self) -> bool {
+        match self {
+            Self::Euler(s) => s.keeps_state_finite(),
+            Self::Rk4(s) => s.keeps_state_finite(),
+            Self::Dopri5(s) => s.keeps_state_finite(),
+        }
+    }
 }

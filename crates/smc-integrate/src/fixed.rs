@@ -110,6 +110,10 @@ impl Stepper for Euler {
     fn stats(&self) -> &Stats {
         &self.stats
     }
+    /// The new state is checked before it is stored.
+    fn keeps_state_finite(&self) -> bool {
+        true
+    }
 }
 
 /// The classical fourth-order Runge–Kutta method: global error O(h⁴).
@@ -229,6 +233,28 @@ impl Stepper for Rk4 {
     fn stats(&self) -> &Stats {
         &self.stats
     }
+    /// The new state is checked before it is stored.
+    fn keeps_state_finite(&self) -> bool {
+        true
+    }
+}
+
+/// `true` when every entry is finite: one pass without an early exit (an OR over the
+/// entries' "exponent all ones" tests), which the compiler keeps branch-free.
+#[inline(always)]
+fn all_finite<const D: usize>(v: &[f64; D]) -> bool {
+    let mut bad = false;
+    for &x in v {
+        bad |= !x.is_finite();
+    }
+    !bad
+}
+
+/// The index of the first non-finite entry (called only when there is one).
+#[cold]
+#[inline(never)]
+fn first_non_finite_index(v: &[f64]) -> usize {
+    v.iter().position(|x| !x.is_finite()).unwrap_or(0)
 }
 
 /// [`Rk4`] for systems whose dimension `D` is known at compile time: the stages live in
@@ -293,8 +319,17 @@ impl<const D: usize> Stepper for Rk4Fixed<D> {
         let mut k3 = [0.0; D];
         let mut k4 = [0.0; D];
         let mut tmp = [0.0; D];
+        // The same values and errors as `Rk4`, with the checks taken out of the arithmetic:
+        // each loop below has a constant trip count and no early exit, and a non-finite entry
+        // (of k1, or of the new state) is looked for only after the whole array is formed —
+        // the first one is reported, as `Rk4` does. The trial stages k2, k3 are not checked
+        // (`Rk4`'s check of them only switches to the same axpy without the check).
         sys.rhs(t, y, &mut k1);
-        if let Some(i) = axpy_finite(&mut tmp, y, half, &k1) {
+        for i in 0..D {
+            tmp[i] = y[i] + half * k1[i];
+        }
+        if !all_finite(&k1) {
+            let i = first_non_finite_index(&k1);
             return Err(IntegrateError::NonFinite {
                 t,
                 component: i,
@@ -303,27 +338,27 @@ impl<const D: usize> Stepper for Rk4Fixed<D> {
             });
         }
         sys.rhs(t + half, &tmp, &mut k2);
-        if let Some(i) = axpy_finite(&mut tmp, y, half, &k2) {
-            axpy_rest(&mut tmp[i..], &y[i..], half, &k2[i..]);
+        for i in 0..D {
+            tmp[i] = y[i] + half * k2[i];
         }
         sys.rhs(t + half, &tmp, &mut k3);
-        if let Some(i) = axpy_finite(&mut tmp, y, h, &k3) {
-            axpy_rest(&mut tmp[i..], &y[i..], h, &k3[i..]);
+        for i in 0..D {
+            tmp[i] = y[i] + h * k3[i];
         }
         sys.rhs(t_new, &tmp, &mut k4);
         self.stats.rhs_evals += 4;
         let w = h / 6.0;
         for i in 0..D {
-            let v = y[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            if !v.is_finite() {
-                return Err(IntegrateError::NonFinite {
-                    t: t_new,
-                    component: i,
-                    value: v,
-                    source_kind: NonFiniteSource::State,
-                });
-            }
-            tmp[i] = v;
+            tmp[i] = y[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        if !all_finite(&tmp) {
+            let i = first_non_finite_index(&tmp);
+            return Err(IntegrateError::NonFinite {
+                t: t_new,
+                component: i,
+                value: tmp[i],
+                source_kind: NonFiniteSource::State,
+            });
         }
         *y = tmp;
         self.stats.accepted += 1;
@@ -331,5 +366,9 @@ impl<const D: usize> Stepper for Rk4Fixed<D> {
     }
     fn stats(&self) -> &Stats {
         &self.stats
+    }
+    /// The new state is checked before it is stored.
+    fn keeps_state_finite(&self) -> bool {
+        true
     }
 }

@@ -183,6 +183,12 @@ pub trait Stepper {
     ) -> Result<f64, IntegrateError>;
     /// Work counters.
     fn stats(&self) -> &Stats;
+    /// `true` when every `Ok` of [`Stepper::step`] leaves a finite `y` (the step checks the
+    /// new state and returns [`IntegrateError::NonFinite`] otherwise), so that a caller need
+    /// not check it again. Default `false` (a foreign stepper promises nothing).
+    fn keeps_state_finite(&self) -> bool {
+        false
+    }
 }
 
 /// Integrates `sys` from `t0` to `t1` (`t1 ≥ t0`) in place, calling [`Stepper::step`] until

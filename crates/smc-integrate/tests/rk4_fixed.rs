@@ -73,3 +73,39 @@ fn same_errors_as_rk4() {
     assert!(matches!(e, Err(IntegrateError::DimensionMismatch { .. })));
     assert!(Rk4Fixed::<2>::new(-1.0).is_err());
 }
+
+#[test]
+fn first_non_finite_entry_is_reported_like_rk4() {
+    // several non-finite entries in k1 (∞ at 1, NaN at 3) and, from a trial stage, in the new
+    // state: the first one is reported, with its value, as `Rk4` reports it
+    let bad = |_t: f64, y: &[f64], dy: &mut [f64]| {
+        dy[0] = 1.0;
+        dy[1] = if y[0] > 0.5 { f64::INFINITY } else { 1.0 };
+        dy[2] = if y[0] > 0.01 { f64::NEG_INFINITY } else { 2.0 };
+        dy[3] = if y[0] > 0.5 { f64::NAN } else { 3.0 };
+    };
+    for y0 in [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]] {
+        let mut a = Rk4::new(0.1, 4).unwrap();
+        let mut b = Rk4Fixed::<4>::new(0.1).unwrap();
+        let (mut ya, mut yb) = (y0, y0);
+        let ea = a.step(&mut FnSystem::new(4, bad), 0.0, &mut ya, 1.0);
+        let eb = b.step(&mut FnSystem::new(4, bad), 0.0, &mut yb, 1.0);
+        assert!(eb.is_err(), "{eb:?}");
+        assert_eq!(format!("{ea:?}"), format!("{eb:?}"));
+        assert_eq!(ya.map(f64::to_bits), yb.map(f64::to_bits));
+        assert_eq!(yb, y0, "y is left at the state of time t");
+    }
+}
+
+#[test]
+fn steppers_that_check_their_new_state_say_so() {
+    // `Simulation` skips its own finiteness check of the state after such steppers
+    assert!(Rk4::new(0.1, 2).unwrap().keeps_state_finite());
+    assert!(Rk4Fixed::<2>::new(0.1).unwrap().keeps_state_finite());
+    assert!(smc_integrate::Euler::new(0.1, 2).unwrap().keeps_state_finite());
+    let any: smc_integrate::AnyStepper = Rk4::new(0.1, 2).unwrap().into();
+    assert!(any.keeps_state_finite());
+    // Dormand–Prince promises nothing (the default)
+    let dp = smc_integrate::DormandPrince::new(smc_integrate::DpOptions::default(), 2).unwrap();
+    assert!(!dp.keeps_state_finite());
+}

@@ -274,7 +274,7 @@ impl<T: Real, D: Disturbance<T>> Disturbance<T> for TimeScaled<T, D> {
     fn dim(&self) -> usize {
         self.inner.dim()
     }
-    #[inline]
+    #[inline(always)]
     fn eval(&self, t: T, z: &[T], input: PlantInput<'_, T>, d: &mut [T]) {
         self.inner.eval(self.k * t, z, input, d)
     }

@@ -297,8 +297,10 @@ where
     /// from `N`, `M` when they are `Const`, so the loops unroll and the bounds checks fold; f
     /// is written into the z2 rows and `A* z` is accumulated onto them row by row (from zero on
     /// the z1 rows) without a separate zero fill — the same additions in the same order as
-    /// `fill(0)` + `out += A* z`, so the result is unchanged bit for bit.
-    #[inline]
+    /// `fill(0)` + `out += A* z`, so the result is unchanged bit for bit. Always inlined: a
+    /// call (argument moves, saved registers) cost as much as the 3×3 product of the paper's
+    /// Lorenz model.
+    #[inline(always)]
     fn drift(&self, t: T, z: &[T], out: &mut [T]) {
         let n = N::try_to_usize().unwrap_or(self.n);
         let m = M::try_to_usize().unwrap_or(self.m);

@@ -117,6 +117,11 @@ where
     }
 
     /// `ż = a(t, z) + B*(t, z) (u + d(t, z, u, s))` (eq. 5). Requires `input.u.len() = m`.
+    ///
+    /// Always inlined: once per closed-loop right-hand side, instantiated in the caller's
+    /// crate; inlined there, the model's drift and the disturbance become one body with the
+    /// loop's (a call per part cost as much as the paper's Lorenz drift).
+    #[inline(always)]
     fn rhs(&mut self, t: T, z: &[T], input: PlantInput<'_, T>, dz: &mut [T]) {
         debug_assert_eq!(input.u.len(), self.d.len(), "u must have length m");
         self.model.drift(t, z, dz);

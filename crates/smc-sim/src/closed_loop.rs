@@ -320,6 +320,11 @@ impl<P: Plant<f64>, C: Controller<f64>> OdeSystem for ClosedLoop<P, C> {
         self.n + self.q
     }
 
+    /// The controller, then the plant at the controller's `(u, s)`. Always inlined into the
+    /// stepper (once per stage, instantiated in the caller's crate), so that the stage, the
+    /// plant and the loop's bookkeeping are one body; the controller's own evaluation stays a
+    /// call (see `SlidingModeController`'s `compute_into`).
+    #[inline(always)]
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let (z, w) = y.split_at(self.n);
         let (dz, dw) = dy.split_at_mut(self.n);

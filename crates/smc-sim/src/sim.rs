@@ -598,6 +598,7 @@ impl<R: GridSink> Run<'_, R> {
         let n = self.n;
         let n_grid = self.opts.grid_points() as u64;
         let dt_out = self.opts.options().dt_out;
+        let state_checked = stepper.keeps_state_finite();
         let mut kg: u64 = 0;
         loop {
             // grid point due at the current time
@@ -649,9 +650,12 @@ impl<R: GridSink> Run<'_, R> {
                         return StopReason::Fault(f);
                     }
                 }
-                // non-finite states before the projection (a clamp could hide them)
-                if let Err(f) = self.finite_check(cl, true) {
-                    return StopReason::Fault(f);
+                // non-finite states before the projection (a clamp could hide them); a stepper
+                // that checks its new state has returned an error instead
+                if !state_checked {
+                    if let Err(f) = self.finite_check(cl, true) {
+                        return StopReason::Fault(f);
+                    }
                 }
                 cl.project(&mut self.y);
                 if let Some((i, v)) = first_non_finite(&self.y[n..]) {
@@ -680,6 +684,7 @@ impl<R: GridSink> Run<'_, R> {
         let dt_out = self.opts.options().dt_out;
         let hsub = ts / substeps as f64;
         let spacing = dt_out.min(hsub);
+        let state_checked = stepper.keeps_state_finite();
         let mut kg: u64 = 0;
         let mut ks: u64 = 0;
         let mut t_sample = self.opts.options().t0;
@@ -757,8 +762,10 @@ impl<R: GridSink> Run<'_, R> {
                         return StopReason::Fault(f);
                     }
                 }
-                if let Err(f) = self.finite_check(cl, false) {
-                    return StopReason::Fault(f);
+                if !state_checked {
+                    if let Err(f) = self.finite_check(cl, false) {
+                        return StopReason::Fault(f);
+                    }
                 }
                 if let Err(f) = self.limits_check() {
                     return StopReason::Fault(f);

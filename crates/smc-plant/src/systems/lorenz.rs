@@ -198,7 +198,7 @@ impl<T: Real> Disturbance<T> for LorenzUncertainty<T> {
     fn dim(&self) -> usize {
         2
     }
-    #[inline]
+    #[inline(always)]
     fn eval(&self, t: T, z: &[T], input: PlantInput<'_, T>, d: &mut [T]) {
         // ‖s‖^p (p = ½ in the paper: a square root, not `powf`)
         let k = crate::disturbance::surface_norm_pow(input.s, self.s_power);
