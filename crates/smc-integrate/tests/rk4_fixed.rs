@@ -102,7 +102,9 @@ fn steppers_that_check_their_new_state_say_so() {
     // `Simulation` skips its own finiteness check of the state after such steppers
     assert!(Rk4::new(0.1, 2).unwrap().keeps_state_finite());
     assert!(Rk4Fixed::<2>::new(0.1).unwrap().keeps_state_finite());
-    assert!(smc_integrate::Euler::new(0.1, 2).unwrap().keeps_state_finite());
+    assert!(smc_integrate::Euler::new(0.1, 2)
+        .unwrap()
+        .keeps_state_finite());
     let any: smc_integrate::AnyStepper = Rk4::new(0.1, 2).unwrap().into();
     assert!(any.keeps_state_finite());
     // Dormand–Prince promises nothing (the default)
