@@ -1216,3 +1216,120 @@ fn check_prints_the_regular_form_transform_and_both_coordinates() {
         stdout(&o)
     );
 }
+
+/// The x columns of the shipped `linear-x-expressions.toml` run (f and d written in x, B outside
+/// regular form) solve the file's equation ẋ = A x + f(t, x) + B (u + d(t, x, u, s)), with f
+/// and d written here by hand in Rust (the truth parameter c = 0.36), by the trapezoid rule.
+#[test]
+fn linear_x_expressions_x_columns_solve_the_files_equation() {
+    let f = common::scenario_dir().join("linear-x-expressions.toml");
+    let sc = scenario::load(&f).unwrap();
+    let tr = sc.plant.transform().expect("outside regular form").clone();
+    let tmp = Scratch::new("linear-x-expr-ode");
+    let out = tmp.join("run");
+    let o = smc_s(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-figures",
+        "--t-final",
+        "2",
+    ]);
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let csv = Csv::read(&out.join("trajectory.csv")).unwrap();
+    let (n, m) = (sc.n, sc.m);
+    let (t, x, u, s) = (
+        csv.col("t").unwrap(),
+        csv.cols("x", n),
+        csv.cols("u", m),
+        csv.cols("s", m),
+    );
+    let c = 0.36;
+    let residual = |with_f: bool, with_d: bool| -> f64 {
+        let rhs = |k: usize| -> Vec<f64> {
+            let (x1, x2, x3) = (x[0][k], x[1][k], x[2][k]);
+            let f = [
+                c * x2 * x3 + 0.1 * x1.sin(),
+                c * x2 * x3 - 0.2 * x1.powi(3) - 0.1 * x1.sin(),
+                -0.2 * x1.powi(3) + 0.1 * x1.sin(),
+            ];
+            let ns = s[0][k].hypot(s[1][k]).sqrt();
+            let d = [
+                ns * (0.5 * (2.0 * t[k]).sin() + 0.2 * x1),
+                ns * 0.3 * x2.cos() + 0.05 * u[0][k],
+            ];
+            (0..n)
+                .map(|i| {
+                    (0..n).map(|j| tr.a_x.get(i, j) * x[j][k]).sum::<f64>()
+                        + if with_f { f[i] } else { 0.0 }
+                        + (0..m)
+                            .map(|j| tr.b_x.get(i, j) * (u[j][k] + if with_d { d[j] } else { 0.0 }))
+                            .sum::<f64>()
+                })
+                .collect()
+        };
+        let mut worst = 0.0f64;
+        for k in 0..t.len() - 1 {
+            let (f0, f1, dt) = (rhs(k), rhs(k + 1), t[k + 1] - t[k]);
+            for i in 0..n {
+                let res = x[i][k + 1] - x[i][k] - 0.5 * dt * (f0[i] + f1[i]);
+                worst = worst.max(res.abs());
+            }
+        }
+        worst
+    };
+    let (good, no_f, no_d) = (
+        residual(true, true),
+        residual(false, true),
+        residual(true, false),
+    );
+    assert!(good < 1e-4, "x columns: trapezoid residual {good:e}");
+    assert!(no_f > 10.0 * good, "f left out: {no_f:e} vs {good:e}");
+    assert!(no_d > 10.0 * good, "d left out: {no_d:e} vs {good:e}");
+    eprintln!("trapezoid residuals: {good:e} (with f, d), {no_f:e} (no f), {no_d:e} (no d)");
+}
+
+/// `smc check` prints the linearization (A*, B*) that the design checks use, for a custom plant
+/// (the Lorenz expressions: A* = the Lorenz matrix of lorenz-expr.toml's parameters, exactly)
+/// and for a linear plant with plant.f (∂f/∂x by hand: 0.1 [1, −1, 1]ᵀ e1ᵀ).
+#[test]
+fn check_prints_the_linearization_of_expression_plants() {
+    let d = common::scenario_dir();
+    let o = smc_s(&["check", d.join("lorenz-expr.toml").to_str().unwrap()]);
+    let out = stdout(&o);
+    assert_eq!(code(&o), Some(0), "{out}{}", stderr(&o));
+    for want in [
+        "Linearization at t = 0, z = 0",
+        "exact derivatives (dual numbers",
+        "    A* = [[-8.0, 8.0, 0.0],",
+        "[60.0, -1.0, ",
+        ", -3.3333333333333335]]",
+        "    B* = [[0.0, 0.0],",
+    ] {
+        assert!(out.contains(want), "missing {want:?} in\n{out}");
+    }
+    let o = smc_s(&[
+        "check",
+        d.join("linear-x-expressions.toml").to_str().unwrap(),
+    ]);
+    let out = stdout(&o);
+    assert_eq!(code(&o), Some(0), "{out}{}", stderr(&o));
+    for want in [
+        "Regular-form transform z = T x",
+        "Linearization at t = 0, z = 0",
+        "    ∂f/∂x = [[0.1, 0.0, 0.0],",
+        "[-0.1, 0.0, 0.0],",
+        "[0.1, 0.0, 0.0]]",
+        "    A*_lin = [[",
+        "(A, B) completely controllable (z coordinates)",
+        "d(t, x, u, s) enters as B (u + d)",
+        "χ = 4.0000",
+    ] {
+        assert!(out.contains(want), "missing {want:?} in\n{out}");
+    }
+    // the paper's matrix examples have no nonlinear drift: no linearization section
+    let o = smc_s(&["check", d.join("linear-paper-asta.toml").to_str().unwrap()]);
+    assert!(!stdout(&o).contains("Linearization at"), "{}", stdout(&o));
+}

@@ -98,7 +98,12 @@ pub fn design_report(sc: &Scenario) -> Result<DesignReport, ScenarioError> {
     let (a, b) = pair(sc)?;
     let mut sections = match sc.plant.transform() {
         Some(t) => {
-            let mut s = transform_section(t, &a, &b);
+            // T A T⁻¹ of the file's matrices (`pair` adds T ∂f/∂x T⁻¹ when there is a plant.f)
+            let a_star = match &sc.plant {
+                crate::spec::PlantSpec::Linear { a, .. } => a.clone(),
+                _ => to_mat(&a),
+            };
+            let mut s = transform_section(t, &a_star, &b);
             if let Some(u) = sc.surface.upsilon() {
                 surface_in_x(&mut s, t, u);
             }
@@ -106,6 +111,9 @@ pub fn design_report(sc: &Scenario) -> Result<DesignReport, ScenarioError> {
         }
         None => Vec::new(),
     };
+    if let Some(s) = linearization_section(sc, &a, &b)? {
+        sections.push(s);
+    }
     sections.extend(assumptions(sc, &a, &b)?);
 
     let what = if matches!(sc.controller, ControllerSpec::TsmcLmi { .. }) {
@@ -167,7 +175,7 @@ fn to_mat(m: &nalgebra::DMatrix<f64>) -> Mat {
 /// and the accuracy of the computed transform.
 fn transform_section(
     t: &RegularTransform,
-    a_star: &nalgebra::DMatrix<f64>,
+    a_star: &Mat,
     b_star: &nalgebra::DMatrix<f64>,
 ) -> Section {
     let mut s = Section::new(
@@ -178,7 +186,7 @@ fn transform_section(
     );
     matrix_lines(&mut s, "T", &t.t);
     matrix_lines(&mut s, "T⁻¹", &t.t_inv);
-    matrix_lines(&mut s, "A* = T A T⁻¹", &to_mat(a_star));
+    matrix_lines(&mut s, "A* = T A T⁻¹", a_star);
     matrix_lines(&mut s, "B* = T B", &to_mat(b_star));
     s.info(format!(
         "    ‖T B − [0; I]‖_F = {:.3e}, ‖T T⁻¹ − I‖_F = {:.3e}",
@@ -195,6 +203,49 @@ fn transform_section(
     );
     s.info("    the surface ([surface] upsilon, lambda, gamma) acts on z1 = T1 x, z2 = T2 x (docs/scenarios.md)");
     s
+}
+
+/// The linearization that the design checks use, for a plant with a nonlinear known drift:
+/// `system = "custom"` (A* = ∂f/∂z, B* = [0; B2] at t = 0, z = 0) and `system = "linear"`
+/// with `plant.f` (A* + T ∂f/∂x T⁻¹ at x = 0, and ∂f/∂x itself). The derivatives are exact
+/// (forward-mode dual numbers through the compiled expressions, `expr::Program::jacobian`).
+fn linearization_section(
+    sc: &Scenario,
+    a: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+) -> Result<Option<Section>, ScenarioError> {
+    use crate::spec::{Nonlinearity, PlantSpec};
+    let mut s = Section::new(
+        "Linearization at t = 0, z = 0 (the (A*, B*) of Assumption 1, Theorem 1 and the comparison laws)",
+    );
+    match &sc.plant {
+        PlantSpec::Custom(_) => {
+            s.info("    A* = ∂f/∂z of the design model's drift, B* = [0; B2(0, 0)]; exact derivatives (dual numbers through the compiled expressions)");
+            s.info("    the controller itself uses f(t, z) and B2(t, z), not this linearization");
+            matrix_lines(&mut s, "A*", &to_mat(a));
+            matrix_lines(&mut s, "B*", &to_mat(b));
+        }
+        PlantSpec::Linear {
+            nonlinearity: Nonlinearity::Expression(e),
+            ..
+        } if e.f.is_some() => {
+            let Some(model) = build::LinearExprModel::new(sc, &e.params)? else {
+                return Ok(None);
+            };
+            let (_, jx) = model.jacobian(0.0, &vec![0.0; sc.n]);
+            let t = if sc.plant.transform().is_some() {
+                "T ∂f/∂x T⁻¹"
+            } else {
+                "∂f/∂x (T = I)"
+            };
+            s.info(format!("    ż = A* z + T f(t, T⁻¹ z) + B*(u + d): linearized A* + {t} at x = 0, with the design parameters; exact derivatives (dual numbers)"));
+            matrix_lines(&mut s, "∂f/∂x", &to_mat(&jx));
+            matrix_lines(&mut s, "A*_lin", &to_mat(a));
+            matrix_lines(&mut s, "B*", &to_mat(b));
+        }
+        _ => return Ok(None),
+    }
+    Ok(Some(s))
 }
 
 /// The linear part Q z = Υ z1 + z2 of the surface read in x: C = Q T = Υ T1 + T2 (m×n).
@@ -277,7 +328,19 @@ fn assumptions(
     }
 
     let mut s3 = Section::new("Assumption 3 (matched uncertainty)");
-    if sc.plant.transform().is_some() {
+    let x_expr = matches!(
+        &sc.plant,
+        crate::spec::PlantSpec::Linear {
+            nonlinearity: crate::spec::Nonlinearity::Expression(_),
+            ..
+        }
+    );
+    if x_expr {
+        s3.cond(
+            true,
+            "d(t, x, u, s) enters as B (u + d) in x, as B*(u + d) in z: matched by construction; f(t, x) is known (the equivalent control uses T f), its part T1 f outside range(B) enters the sliding dynamics and vanishes at x = 0 (checked)",
+        );
+    } else if sc.plant.transform().is_some() {
         s3.cond(
             true,
             "in x: f, u and d enter as B (f + u + d); in z as T B (f + u + d) = B*(f + u + d), eq. (5): matched in both coordinates",

@@ -137,6 +137,13 @@ pub enum RawPlant {
         /// Named known nonlinearity f(z, t): "none" (default) or "lorenz" (`[−z1 z3, z1 z2]`,
         /// n = 3, m = 2).
         nonlinearity: Option<String>,
+        /// A nonlinearity written as n expressions over t, x1…xn and `params`, in the file's
+        /// coordinates: `ẋ = A x + f(t, x) + B (u + d)` (`crate::expr`).
+        f: Option<Vec<String>>,
+        /// Named constants of `f` and of the uncertainty's `d` (the design model's values).
+        params: Option<std::collections::BTreeMap<String, f64>>,
+        /// Values the truth plant uses instead (a subset of `params`; default: the same).
+        truth_params: Option<std::collections::BTreeMap<String, f64>>,
     },
     /// A plant written as expressions (`crate::expr`):
     /// `ż = f(t, z) + [0; B2(t, z)] (u + d(t, z, u, s))`, d in `[uncertainty]`.

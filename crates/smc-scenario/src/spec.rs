@@ -189,12 +189,29 @@ impl Mat {
 }
 
 /// The known nonlinearity f(z, t) of a matrix-given plant.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Nonlinearity {
     /// f = 0.
     None,
-    /// f = [−z1 z3, z1 z2] (the Lorenz/Chen bilinear terms; n = 3, m = 2).
+    /// f = [−z1 z3, z1 z2] (the Lorenz/Chen bilinear terms; n = 3, m = 2), entering through
+    /// B: `ż = A z + B (f + u + d)`.
     Lorenz,
+    /// `plant.f` and/or `[plant.params]`: expressions in the file's coordinates x,
+    /// `ẋ = A x + f(t, x) + B (u + d(t, x, u, s))`, run in z = T x as
+    /// `ż = A* z + T f(t, T⁻¹ z) + B* (u + d(t, T⁻¹ z, u, s))` (docs/theory.md).
+    Expression(Box<LinearExprSpec>),
+}
+
+/// The expressions attached to a `system = "linear"` plant (`plant.f`, `[plant.params]`,
+/// `[plant.truth_params]`), over t and the file's coordinates x1…xn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearExprSpec {
+    /// f(t, x), n expressions (`None`: f = 0, the parameters serve only the uncertainty d).
+    pub f: Option<Vec<String>>,
+    /// `[plant.params]`: the design model's values, sorted by name.
+    pub params: Vec<(String, f64)>,
+    /// The truth plant's values: `params` with `[plant.truth_params]` applied (same order).
+    pub truth_params: Vec<(String, f64)>,
 }
 
 /// The plant (truth model without uncertainty). The named systems carry `smc_plant`'s own

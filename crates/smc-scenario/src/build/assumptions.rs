@@ -47,6 +47,30 @@ fn named_system(sc: &Scenario) -> Result<(), ScenarioError> {
     Ok(())
 }
 
+/// Assumption 1 for the linearization `(A* + T ∂f/∂x T⁻¹, B*)` at z = 0 of a linear plant
+/// with an expression nonlinearity `plant.f` (the pair the design checks use), at `plant.f`.
+fn linearized_linear(sc: &Scenario) -> Result<(), ScenarioError> {
+    let PlantSpec::Linear {
+        nonlinearity: crate::spec::Nonlinearity::Expression(e),
+        ..
+    } = &sc.plant
+    else {
+        return Ok(());
+    };
+    if e.f.is_none() {
+        return Ok(());
+    }
+    let (a, b) = super::pair(sc)?;
+    check_controllable(&a, &b, Tolerance::Auto).map_err(|err| {
+        sc.source.rejected_in(
+            "plant.f",
+            "Assumption 1 fails for the linearization at x = 0 (A* + T ∂f/∂x T⁻¹, B*) of the plant with f",
+            err,
+        )
+    })?;
+    Ok(())
+}
+
 /// Assumptions 1–2 for the scenario's plant: on the matrices as given (`plant.a`, `plant.b`),
 /// or on the named system's (A*, B*) with the file's parameters (`plant`).
 pub fn check_assumptions(sc: &Scenario) -> Result<(), ScenarioError> {
@@ -59,10 +83,16 @@ pub fn check_assumptions(sc: &Scenario) -> Result<(), ScenarioError> {
             transform: Some(t),
             ..
         } => {
+            super::check_linear_expressions(sc)?;
             linear_pair(&sc.source, &t.a_x, &t.b_x)?;
-            linear_pair(&sc.source, a, b)
+            linear_pair(&sc.source, a, b)?;
+            linearized_linear(sc)
         }
-        PlantSpec::Linear { a, b, .. } => linear_pair(&sc.source, a, b),
+        PlantSpec::Linear { a, b, .. } => {
+            super::check_linear_expressions(sc)?;
+            linear_pair(&sc.source, a, b)?;
+            linearized_linear(sc)
+        }
         // The caller's model is checked when the controller is built around it.
         PlantSpec::External { .. } => Ok(()),
         // finite at z(0) first (the linearization needs finite values), then Assumption 1 on

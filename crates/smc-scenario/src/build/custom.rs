@@ -8,6 +8,7 @@ use smc_core::{Disturbance, ModelDims, NominalModel, PlantInput};
 
 use crate::expr::{self, Evaluator, Scope};
 use crate::spec::{num, CustomSpec, PlantSpec, Scenario, ScenarioError, UncertaintySpec};
+use crate::validate::custom::ExprPlant;
 use crate::validate::custom::{compile_at, expr_error, plant_scope, uncertainty_scope};
 
 /// The nominal (or truth) model of a custom plant: drift `f(t, z)` and `B*(t, z) = [0; B2]`
@@ -129,12 +130,28 @@ impl ExprDisturbance {
         d: &[String],
         scale: f64,
     ) -> Result<Self, ScenarioError> {
+        let p = ExprPlant {
+            layout: expr::Layout { n: c.n, m: c.m },
+            truth_params: &c.truth_params,
+            state: 'z',
+        };
+        Self::compile(sc, &p, d, scale)
+    }
+
+    /// Compiles `d` in the expression context `p` (custom: over z; linear: over x, to be
+    /// evaluated at x = T⁻¹ z by the caller).
+    pub(crate) fn compile(
+        sc: &Scenario,
+        p: &ExprPlant<'_>,
+        d: &[String],
+        scale: f64,
+    ) -> Result<Self, ScenarioError> {
         let texts: Vec<&str> = d.iter().map(String::as_str).collect();
-        let prog = compile_at(&sc.source, &texts, uncertainty_scope(c), &|i| {
+        let prog = compile_at(&sc.source, &texts, uncertainty_scope(p), &|i| {
             format!("uncertainty.d[{i}]")
         })?;
         Ok(Self {
-            m: c.m,
+            m: p.layout.m,
             d: Evaluator::new(prog),
             scale,
         })
@@ -164,33 +181,70 @@ pub fn custom_spec(sc: &Scenario) -> Option<&CustomSpec> {
     }
 }
 
-/// Relative step of the central differences of [`linearize`].
-pub const LINEARIZATION_STEP: f64 = 1e-6;
-
 /// `(A*, B*)` of a custom plant for the design checks (Assumptions 1–2, Theorem 1, the
 /// comparison laws' linear models): `A*` is the Jacobian `∂f/∂z` of the design model's drift
-/// at t = 0, z = 0 by central differences (step [`LINEARIZATION_STEP`]; exact up to rounding
-/// for drifts at most quadratic in each state, like the Lorenz system's), `B*` is `[0; B2]`
-/// at t = 0, z = 0.
+/// at t = 0, z = 0, exact by forward-mode dual numbers through the compiled drift
+/// ([`expr::Program::jacobian`]; kinks take the symmetric derivative), `B*` is `[0; B2]` at
+/// t = 0, z = 0.
 pub fn linearize(model: &ExprModel) -> (DMatrix<f64>, DMatrix<f64>) {
     let (n, m) = (model.n, model.m);
-    let h = LINEARIZATION_STEP;
-    let mut a = DMatrix::zeros(n, n);
-    let (mut zp, mut zm) = (vec![0.0; n], vec![0.0; n]);
-    let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-    for j in 0..n {
-        zp.fill(0.0);
-        zm.fill(0.0);
-        zp[j] = h;
-        zm[j] = -h;
-        model.drift(0.0, &zp, &mut fp);
-        model.drift(0.0, &zm, &mut fm);
-        for i in 0..n {
-            a[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
-        }
-    }
+    let j = model.drift.jacobian(0.0, &vec![0.0; n], &[], &[]);
+    let a = DMatrix::from_row_slice(n, n, &j);
     let b = DMatrix::from_column_slice(n, m, &model.b_ref);
     (a, b)
+}
+
+/// Checks that each of `texts` (keys `key_of(i)`) is finite at the variables `vars` (see
+/// [`expr::Layout`]), described as `at` in the message; `truth` adds "with the truth
+/// parameters" to it.
+pub(crate) fn check_finite(
+    sc: &Scenario,
+    texts: &[String],
+    scope: Scope<'_>,
+    key_of: &dyn Fn(usize) -> String,
+    vars: &[f64],
+    at: &str,
+    truth: bool,
+) -> Result<(), ScenarioError> {
+    for (i, text) in texts.iter().enumerate() {
+        let ast = expr::parse(text).map_err(|e| expr_error(&sc.source, &key_of(i), text, &e))?;
+        if let Err(e) = expr::eval_located(&ast, &scope, vars) {
+            let params = if truth {
+                " with the truth parameters"
+            } else {
+                ""
+            };
+            let e =
+                expr::ExprError::new(e.col, format!("not finite at {at}{params}: {}", e.message));
+            return Err(expr_error(&sc.source, &key_of(i), text, &e));
+        }
+    }
+    Ok(())
+}
+
+/// The variables `(t = 0, state, u = 0, s = s(z(0)))` of the finiteness checks (s = 0 when
+/// the surface cannot be built or is not finite there).
+pub(crate) fn check_vars(sc: &Scenario, state: &[f64]) -> Vec<f64> {
+    let (n, m) = (sc.n, sc.m);
+    let z0 = &sc.simulation.initial_state;
+    let mut vars = vec![0.0; 1 + n + 2 * m];
+    vars[1..=n].copy_from_slice(state);
+    if let Ok(surface) = super::build_surface(sc) {
+        let mut s = vec![0.0; m];
+        surface.value(z0, &mut s);
+        if s.iter().all(|x| x.is_finite()) {
+            vars[1 + n + m..].copy_from_slice(&s);
+        }
+    }
+    vars
+}
+
+/// `[a, b, …]` for messages.
+pub(crate) fn vector_text(x: &[f64]) -> String {
+    format!(
+        "[{}]",
+        x.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+    )
 }
 
 /// Checks that every expression of a custom plant is finite at t = 0, z = z(0), u = 0 and
@@ -204,63 +258,40 @@ pub fn check_custom(sc: &Scenario) -> Result<(), ScenarioError> {
     };
     let (n, m) = (c.n, c.m);
     let z0 = &sc.simulation.initial_state;
-    let mut vars = vec![0.0; 1 + n + 2 * m];
-    vars[1..=n].copy_from_slice(z0);
-    if let Ok(surface) = super::build_surface(sc) {
-        let mut s = vec![0.0; m];
-        surface.value(z0, &mut s);
-        if s.iter().all(|x| x.is_finite()) {
-            vars[1 + n + m..].copy_from_slice(&s);
-        }
-    }
-    let z0_text = format!(
-        "[{}]",
-        z0.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
-    );
-    let check =
-        |texts: &[String], scope: Scope<'_>, key_of: &dyn Fn(usize) -> String, truth: bool| {
-            for (i, text) in texts.iter().enumerate() {
-                let ast =
-                    expr::parse(text).map_err(|e| expr_error(&sc.source, &key_of(i), text, &e))?;
-                if let Err(e) = expr::eval_located(&ast, &scope, &vars) {
-                    let params = if truth && c.truth_params != c.params {
-                        " with the truth parameters"
-                    } else {
-                        ""
-                    };
-                    let e = expr::ExprError::new(
-                        e.col,
-                        format!(
-                        "not finite at t = 0, z = z(0) = {z0_text}, u = 0, s = s(z(0)){params}: {}",
-                        e.message
-                    ),
-                    );
-                    return Err(expr_error(&sc.source, &key_of(i), text, &e));
-                }
-            }
-            Ok(())
-        };
+    let vars = check_vars(sc, z0);
+    let at = format!("t = 0, z = z(0) = {}, u = 0, s = s(z(0))", vector_text(z0));
+    let differ = c.truth_params != c.params;
     let mm = m;
     for (params, truth) in [(&c.params, false), (&c.truth_params, true)] {
-        check(
+        check_finite(
+            sc,
             &c.drift,
             plant_scope(c, params, "the drift"),
             &|i| format!("plant.drift[{i}]"),
-            truth,
+            &vars,
+            &at,
+            truth && differ,
         )?;
-        check(
+        check_finite(
+            sc,
             &c.b2,
             plant_scope(c, params, "B2"),
             &|k| format!("plant.b2[{}][{}]", k / mm, k % mm),
-            truth,
+            &vars,
+            &at,
+            truth && differ,
         )?;
     }
     if let UncertaintySpec::Expression { d, .. } = &sc.uncertainty {
-        check(
+        let p = ExprPlant::of(&sc.plant).expect("a custom plant");
+        check_finite(
+            sc,
             d,
-            uncertainty_scope(c),
+            uncertainty_scope(&p),
             &|i| format!("uncertainty.d[{i}]"),
-            true,
+            &vars,
+            &at,
+            differ,
         )?;
     }
     let model = ExprModel::new(sc, c, &c.params)?;

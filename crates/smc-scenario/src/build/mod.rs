@@ -4,11 +4,14 @@
 
 mod assumptions;
 mod custom;
+mod linear_expr;
 pub mod typed;
 
 pub use assumptions::check_assumptions;
-pub use custom::{
-    check_custom, custom_spec, linearize, ExprDisturbance, ExprModel, LINEARIZATION_STEP,
+pub use custom::{check_custom, custom_spec, linearize, ExprDisturbance, ExprModel};
+pub use linear_expr::{
+    check_linear_expressions, x_of, LinearExprDisturbance, LinearExprModel, UNMATCHED_SAMPLES,
+    UNMATCHED_TOL,
 };
 
 use nalgebra::{DMatrix, Dim, Dyn};
@@ -132,6 +135,12 @@ pub fn pair(sc: &Scenario) -> Result<(DMatrix<f64>, DMatrix<f64>), ScenarioError
         PlantSpec::Linear {
             a, b, nonlinearity, ..
         } => match nonlinearity {
+            Nonlinearity::Expression(e) => {
+                let model = LinearExprModel::new(sc, &e.params)?
+                    .ok_or_else(|| sc.source.invalid("plant", "not a linear plant"))?;
+                let (a, _) = model.jacobian(0.0, &vec![0.0; sc.n]);
+                return Ok((a, model.b_star()));
+            }
             Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m: sc.m }).map(|x| of(&x)),
             Nonlinearity::Lorenz => match LorenzInX::of(sc) {
                 Some(f) => matrix_model(a, b, f).map(|x| of(&x)),
@@ -161,6 +170,24 @@ where
         Some(k) => Box::new(UncertainPlant::new(model, TimeScaled::new(dist, k))?),
         None => Box::new(UncertainPlant::new(model, dist)?),
     })
+}
+
+/// A linear plant's model with its expression uncertainty (`None`: d = 0).
+fn compose_linear<Mo>(
+    model: Mo,
+    dist: Option<LinearExprDisturbance>,
+    o: PlantOptions,
+) -> Result<Box<dyn Plant<f64>>, PlantError>
+where
+    Mo: NominalModel<f64> + ModelDims + 'static,
+    nalgebra::DefaultAllocator:
+        nalgebra::allocator::Allocator<Mo::N, Mo::M> + nalgebra::allocator::Allocator<Mo::M>,
+{
+    let m = model.input_dim();
+    match dist {
+        Some(d) => compose(model, d, o),
+        None => compose(model, NoDisturbance { m }, o),
+    }
 }
 
 /// The paper's Lorenz uncertainty (Section IV-B) with amplitude and input gain scaled by `k`
@@ -266,15 +293,30 @@ pub fn build_plant_with(
                 a, b, nonlinearity, ..
             },
             _,
-        ) => match nonlinearity {
-            Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m: sc.m })
-                .and_then(|model| compose(model, none, o)),
-            Nonlinearity::Lorenz => match LorenzInX::of(sc) {
-                Some(f) => matrix_model(a, b, f).and_then(|model| compose(model, none, o)),
-                None => matrix_model(a, b, lorenz::LorenzNonlinearity)
-                    .and_then(|model| compose(model, none, o)),
-            },
-        },
+        ) => {
+            let dist = match &sc.uncertainty {
+                UncertaintySpec::Expression { d, scale } => {
+                    Some(LinearExprDisturbance::new(sc, d, *scale)?)
+                }
+                _ => None,
+            };
+            match nonlinearity {
+                Nonlinearity::Expression(e) => {
+                    let model = LinearExprModel::new(sc, &e.truth_params)?
+                        .ok_or_else(|| sc.source.invalid("plant", "not a linear plant"))?;
+                    compose_linear(model, dist, o)
+                }
+                Nonlinearity::None => matrix_model(a, b, ZeroNonlinearity { m: sc.m })
+                    .and_then(|model| compose_linear(model, dist, o)),
+                Nonlinearity::Lorenz => match LorenzInX::of(sc) {
+                    Some(f) => {
+                        matrix_model(a, b, f).and_then(|model| compose_linear(model, dist, o))
+                    }
+                    None => matrix_model(a, b, lorenz::LorenzNonlinearity)
+                        .and_then(|model| compose_linear(model, dist, o)),
+                },
+            }
+        }
     };
     r.map_err(|e| plant_err(sc, e))
 }
@@ -342,6 +384,11 @@ pub fn build_model(sc: &Scenario) -> Result<Box<dyn NominalModel<f64>>, Scenario
         PlantSpec::Linear {
             a, b, nonlinearity, ..
         } => match nonlinearity {
+            Nonlinearity::Expression(e) => {
+                return LinearExprModel::new(sc, &e.params)?
+                    .map(|x| Box::new(x) as _)
+                    .ok_or_else(|| sc.source.invalid("plant", "not a linear plant"));
+            }
             Nonlinearity::None => {
                 matrix_model(a, b, ZeroNonlinearity { m }).map(|x| Box::new(x) as _)
             }

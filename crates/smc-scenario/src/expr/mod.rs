@@ -23,6 +23,7 @@
 //! A product read by exactly one sum or difference is then fused into it (one instruction, the
 //! same two roundings).
 
+mod jacobian;
 mod parse;
 
 use std::cell::RefCell;
@@ -148,6 +149,10 @@ pub struct Scope<'a> {
     pub params: &'a [(String, f64)],
     /// What the expression is, for messages ("the drift f(t, z)").
     pub what: &'a str,
+    /// The letter of the state variables: `'z'` (`z1…zn`, regular-form coordinates, the
+    /// custom plants) or `'x'` (`x1…xn`, the file's coordinates of a `system = "linear"`
+    /// plant, whose expressions are evaluated at `x = T⁻¹ z`, eq. 4).
+    pub state: char,
 }
 
 /// Names that the language reserves (variables aside): constants and functions.
@@ -155,11 +160,35 @@ pub fn is_reserved(name: &str) -> bool {
     matches!(name, "pi" | "e" | "t") || Func::from_name(name).is_some() || var_index(name).is_some()
 }
 
-/// `z3` → ('z', 3).
+/// `z3` → ('z', 3) (with `state = 'z'`; `x3` → ('z', 3) with `state = 'x'`: the state
+/// letter is reported as `'z'`, the register block of the states).
+fn var_index_in(name: &str, state: char) -> Option<(char, usize)> {
+    let (c, i) = var_index_any(name)?;
+    if c == state {
+        Some(('z', i))
+    } else if matches!(c, 'u' | 's') {
+        Some((c, i))
+    } else {
+        None
+    }
+}
+
+/// `z3` → ('z', 3) for the reserved letters z, u, s.
 fn var_index(name: &str) -> Option<(char, usize)> {
+    var_index_any(name).filter(|(c, _)| *c != 'x')
+}
+
+/// Whether `name` is a state variable `x1`, `x2`, … of the file's coordinates (reserved in
+/// `[plant.params]` of a `system = "linear"` plant, whose expressions read them).
+pub fn is_x_variable(name: &str) -> bool {
+    var_index_any(name).is_some_and(|(c, _)| c == 'x')
+}
+
+/// `z3`/`x3`/`u3`/`s3` → (letter, 3).
+fn var_index_any(name: &str) -> Option<(char, usize)> {
     let mut ch = name.chars();
     let c = ch.next()?;
-    if !matches!(c, 'z' | 'u' | 's') {
+    if !matches!(c, 'z' | 'x' | 'u' | 's') {
         return None;
     }
     let rest = ch.as_str();
@@ -363,9 +392,11 @@ impl Compiler<'_> {
             "e" => return Ok(self.constant(std::f64::consts::E)),
             _ => {}
         }
-        if let Some((c, i)) = var_index(name) {
+        let st = self.scope.state;
+        if let Some((c, i)) = var_index_in(name, st) {
+            let states = format!("states {st}1…{st}n");
             let (count, base, what) = match c {
-                'z' => (n, 1, "states z1…zn"),
+                'z' => (n, 1, states.as_str()),
                 'u' => (m, 1 + n, "inputs u1…um"),
                 _ => (m, 1 + n + m, "sliding variables s1…sm"),
             };
@@ -401,8 +432,15 @@ impl Compiler<'_> {
             return Ok((base + i - 1) as u32);
         }
         let params: Vec<&str> = self.scope.params.iter().map(|(p, _)| p.as_str()).collect();
+        let other = if st == 'x' { 'z' } else { 'x' };
         let hint = if Func::from_name(name).is_some() {
             format!(" (`{name}` is a function: write `{name}(…)`)")
+        } else if var_index_any(name).is_some_and(|(c, _)| c == other) {
+            if st == 'x' {
+                format!(" (this plant's expressions are written in the file's coordinates x: `x{}`, not z)", &name[1..])
+            } else {
+                format!(" (the states of this plant are z1…z{n})")
+            }
         } else if params.is_empty() {
             String::new()
         } else {
@@ -410,7 +448,7 @@ impl Compiler<'_> {
         };
         Err(ExprError::new(
             col,
-            format!("unknown variable `{name}`: not t, z1…z{n}, u1…u{m}, s1…s{m}, pi, e or a [plant.params] name{hint}"),
+            format!("unknown variable `{name}`: not t, {st}1…{st}{n}, u1…u{m}, s1…s{m}, pi, e or a [plant.params] name{hint}"),
         ))
     }
 
@@ -635,7 +673,7 @@ pub fn eval_located(ast: &Ast, scope: &Scope<'_>, vars: &[f64]) -> Result<f64, E
                     "pi" => std::f64::consts::PI,
                     "e" => std::f64::consts::E,
                     _ => {
-                        let Some((c, i)) = var_index(s) else {
+                        let Some((c, i)) = var_index_in(s, scope.state) else {
                             return Err(ExprError::new(ast.col, format!("unknown name `{s}`")));
                         };
                         let Layout { n, m } = scope.layout;
@@ -894,6 +932,10 @@ impl Evaluator {
     /// The program.
     pub fn program(&self) -> &Program {
         &self.prog
+    }
+    /// [`Program::jacobian`]: `∂outᵢ/∂zⱼ` at `(t, z, u, s)`, row-major, exact (dual numbers).
+    pub fn jacobian(&self, t: f64, z: &[f64], u: &[f64], s: &[f64]) -> Vec<f64> {
+        self.prog.jacobian(t, z, u, s)
     }
     /// Evaluates at `(t, z, u, s)`; `u`, `s` may be empty (then they read as 0; a program
     /// that may not use them never reads them).

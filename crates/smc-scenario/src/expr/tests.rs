@@ -7,6 +7,7 @@ fn scope(params: &[(String, f64)]) -> Scope<'_> {
         allow_s: true,
         params,
         what: "the test expression",
+        state: 'z',
     }
 }
 
@@ -230,4 +231,141 @@ fn large_programs_use_the_slice_registers() {
         Some(acc.map_or(x, |a| a + x))
     });
     assert_eq!(out[0].to_bits(), want.unwrap().to_bits());
+}
+
+/// ∂/∂zⱼ of one expression by central differences with step `h`.
+fn central(text: &str, t: f64, z: &[f64], u: &[f64], s: &[f64], h: f64) -> Vec<f64> {
+    (0..z.len())
+        .map(|j| {
+            let (mut zp, mut zm) = (z.to_vec(), z.to_vec());
+            zp[j] += h;
+            zm[j] -= h;
+            (eval1(text, t, &zp, u, s) - eval1(text, t, &zm, u, s)) / (2.0 * h)
+        })
+        .collect()
+}
+
+fn jac1(text: &str, t: f64, z: &[f64], u: &[f64], s: &[f64]) -> Vec<f64> {
+    let p = vec![("a".to_string(), 8.0), ("b".to_string(), 60.0)];
+    compile_texts(&[text], scope(&p))
+        .unwrap()
+        .jacobian(t, z, u, s)
+}
+
+#[test]
+fn jacobian_of_every_operator_and_function_agrees_with_central_differences() {
+    // a smooth point away from every kink and jump; every operator and function occurs
+    let (t, z, u, s) = (0.7, [0.3, -0.45, 0.6], [0.4, -0.9], [0.2, -0.1]);
+    let texts = [
+        "z1 + z2 - z3",
+        "z1*z2*z3 + a*z1 - z2/z3",
+        "z1^2 + z2^3 + z3^4 + z3^-2 + z3^0.5 + z1^z3 + 2^z2",
+        "-z1 + (z2 - 3*z3)*(z1 + t)",
+        "sin(z1) + cos(z2) + tan(z3) + asin(z1) + acos(z2) + atan(z3)",
+        "atan2(z1, z2) + sinh(z1) + cosh(z2) + tanh(z3)",
+        "exp(z1) + ln(z3) + log(z3 + 1) + log10(z3) + sqrt(z3) + cbrt(z2)",
+        "abs(z2) + sign(z1)*z2 + sat(z1) + floor(z1 + 2)*z3 + ceil(z2)*z1",
+        "min(z1, z2) + max(z1, z3) + hypot(z1, z2) + norm(z1, z2, z3) + norm(z1, z3)",
+        "u1*z1 + s2*z3^2 + b*t*z2",
+    ];
+    for text in texts {
+        let exact = jac1(text, t, &z, &u, &s);
+        let cd = central(text, t, &z, &u, &s, 1e-5);
+        for (j, (e, c)) in exact.iter().zip(&cd).enumerate() {
+            // central differences: O(h²) truncation + O(ε/h) rounding ≈ 1e-9 here
+            assert!(
+                (e - c).abs() <= 1e-7 * (1.0 + e.abs()),
+                "{text}: ∂/∂z{} exact {e} vs central {c}",
+                j + 1
+            );
+        }
+    }
+}
+
+#[test]
+fn jacobian_matches_hand_derivatives() {
+    // the Lorenz drift: J = [[−a, a, 0], [b − z3, −1, −z1], [z2, z1, −c]]
+    let p = vec![
+        ("a".to_string(), 10.0),
+        ("b".to_string(), 28.0),
+        ("c".to_string(), 8.0 / 3.0),
+    ];
+    let prog = compile_texts(
+        &["a*(z2 - z1)", "b*z1 - z2 - z1*z3", "z1*z2 - c*z3"],
+        Scope {
+            allow_u: false,
+            allow_s: false,
+            ..scope(&p)
+        },
+    )
+    .unwrap();
+    let z = [1.5, -2.0, 7.0];
+    let j = prog.jacobian(0.0, &z, &[], &[]);
+    let want = [
+        -10.0,
+        10.0,
+        0.0,
+        28.0 - 7.0,
+        -1.0,
+        -1.5,
+        -2.0,
+        1.5,
+        -8.0 / 3.0,
+    ];
+    assert_eq!(j, want);
+    // d/dz of z1^z3 = z3 z1^(z3−1) and z1^z3 ln z1; of atan2(z1, z2) = (z2, −z1)/(z1²+z2²)
+    let z = [2.0, 3.0, 1.5];
+    let j = jac1("z1^z3", 0.0, &z, &[], &[]);
+    assert_eq!(
+        j,
+        vec![1.5 * 2f64.powf(0.5), 0.0, 2f64.powf(1.5) * 2f64.ln()]
+    );
+    let j = jac1("atan2(z1, z2)", 0.0, &z, &[], &[]);
+    assert_eq!(j, vec![3.0 / 13.0, -2.0 / 13.0, 0.0]);
+}
+
+#[test]
+fn jacobian_at_kinks_is_the_symmetric_derivative() {
+    let z = [0.0, 1.0, -1.0];
+    // abs, norm, hypot at 0: 0 (what central differences give there, for any step)
+    assert_eq!(jac1("abs(z1)", 0.0, &z, &[], &[])[0], 0.0);
+    assert_eq!(central("abs(z1)", 0.0, &z, &[], &[], 1e-3)[0], 0.0);
+    assert_eq!(jac1("norm(z1, 0*z2)", 0.0, &z, &[], &[])[0], 0.0);
+    assert_eq!(jac1("hypot(z1, z1)", 0.0, &z, &[], &[])[0], 0.0);
+    // sat at ±1: the mean of 1 and 0; a central difference with any step < 1 gives 1/2 too
+    // (a power-of-two step, so that the difference quotient has no rounding)
+    assert_eq!(jac1("sat(z2)", 0.0, &z, &[], &[])[1], 0.5);
+    assert_eq!(central("sat(z2)", 0.0, &z, &[], &[], 0.0009765625)[1], 0.5);
+    assert_eq!(jac1("sat(z3)", 0.0, &z, &[], &[])[2], 0.5);
+    // min/max at a tie: the mean of the arguments' derivatives
+    assert_eq!(jac1("max(z1, 2*z1)", 0.0, &z, &[], &[])[0], 1.5);
+    assert_eq!(
+        central("max(z1, 2*z1)", 0.0, &z, &[], &[], 0.0009765625)[0],
+        1.5
+    );
+    // jumps count as 0; sqrt at 0 has no derivative (reported by the caller)
+    assert_eq!(
+        jac1("sign(z1) + floor(z2)", 0.0, &z, &[], &[]),
+        vec![0.0; 3]
+    );
+    assert_eq!(jac1("sqrt(z1)", 0.0, &z, &[], &[])[0], f64::INFINITY);
+    // an infinite partial along another state does not poison this one
+    assert_eq!(jac1("sqrt(z1) + 3*z2", 0.0, &z, &[], &[])[1], 3.0);
+}
+
+#[test]
+fn x_letter_states() {
+    let p: Vec<(String, f64)> = Vec::new();
+    let sc = Scope {
+        state: 'x',
+        ..scope(&p)
+    };
+    let prog = compile_texts(&["x1*x2 + u1", "x3"], sc).unwrap();
+    let mut out = [0.0; 2];
+    Evaluator::new(prog).eval(0.0, &[2.0, 3.0, 4.0], &[1.0, 0.0], &[], &mut out);
+    assert_eq!(out, [7.0, 4.0]);
+    let e = compile_texts(&["z1"], sc).unwrap_err().1;
+    assert!(e.message.contains("coordinates x"), "{}", e.message);
+    assert!(is_x_variable("x2") && !is_x_variable("x0") && !is_x_variable("xa"));
+    assert!(!is_reserved("x1"));
 }

@@ -8,7 +8,9 @@ use std::collections::BTreeMap;
 use super::V;
 use crate::expr::{self, ExprError, Layout, Scope};
 use crate::raw::RawExpr;
-use crate::spec::{num, CustomSpec, PlantSpec, ScenarioError, Source};
+use crate::spec::{
+    num, CustomSpec, LinearExprSpec, Nonlinearity, PlantSpec, ScenarioError, Source,
+};
 
 /// Largest n of a custom plant (every expression is compiled and evaluated per RHS).
 pub const MAX_CUSTOM_STATES: usize = 1000;
@@ -48,6 +50,7 @@ fn param_table(
     v: &V<'_>,
     key: &str,
     t: Option<BTreeMap<String, f64>>,
+    x_states: bool,
 ) -> Result<Vec<(String, f64)>, ScenarioError> {
     let mut out = Vec::new();
     for (name, x) in t.unwrap_or_default() {
@@ -69,9 +72,139 @@ fn param_table(
                 format!("`{name}` is reserved (a variable t, z1…, u1…, s1…, the constants pi, e, or a function)"),
             ));
         }
+        if x_states && expr::is_x_variable(&name) {
+            return Err(v.src.invalid(
+                k,
+                format!("`{name}` is reserved (a state x1…xn of the file's coordinates)"),
+            ));
+        }
         out.push((name, v.finite(&k, x)?));
     }
     Ok(out)
+}
+
+/// `[plant.params]` and the truth plant's values (`[plant.truth_params]` applied).
+fn model_and_truth_params(
+    v: &V<'_>,
+    params: Option<BTreeMap<String, f64>>,
+    truth_params: Option<BTreeMap<String, f64>>,
+    x_states: bool,
+) -> Result<(Vec<(String, f64)>, Vec<(String, f64)>), ScenarioError> {
+    let params = param_table(v, "plant.params", params, x_states)?;
+    let overrides = param_table(v, "plant.truth_params", truth_params, x_states)?;
+    let mut truth = params.clone();
+    for (name, x) in overrides {
+        match truth.iter_mut().find(|(p, _)| *p == name) {
+            Some(slot) => slot.1 = x,
+            None => {
+                return Err(v.src.invalid(
+                    format!("plant.truth_params.{name}"),
+                    format!(
+                        "`{name}` is not in [plant.params] (truth_params changes the value of a parameter the model has; got {} for it)",
+                        num(x)
+                    ),
+                ))
+            }
+        }
+    }
+    Ok((params, truth))
+}
+
+/// The variables and parameters that a plant's expressions see: `z1…zn` for a custom plant,
+/// the file's coordinates `x1…xn` for a `system = "linear"` plant.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ExprPlant<'a> {
+    /// n, m.
+    pub layout: Layout,
+    /// The truth plant's values.
+    pub truth_params: &'a [(String, f64)],
+    /// `'z'` or `'x'`.
+    pub state: char,
+}
+
+impl<'a> ExprPlant<'a> {
+    /// The expression context of a custom or linear plant (`None` for the named systems).
+    pub fn of(plant: &'a PlantSpec) -> Option<Self> {
+        match plant {
+            PlantSpec::Custom(c) => Some(Self {
+                layout: Layout { n: c.n, m: c.m },
+                truth_params: &c.truth_params,
+                state: 'z',
+            }),
+            PlantSpec::Linear {
+                a, b, nonlinearity, ..
+            } => {
+                let truth_params: &[_] = match nonlinearity {
+                    Nonlinearity::Expression(e) => &e.truth_params,
+                    _ => &[],
+                };
+                Some(Self {
+                    layout: Layout {
+                        n: a.rows,
+                        m: b.cols,
+                    },
+                    truth_params,
+                    state: 'x',
+                })
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The scope of the nonlinearity `f(t, x)` of a linear plant: neither u nor s, states x.
+pub(crate) fn linear_f_scope<'a>(layout: Layout, params: &'a [(String, f64)]) -> Scope<'a> {
+    Scope {
+        layout,
+        allow_u: false,
+        allow_s: false,
+        params,
+        what: "the nonlinearity f(t, x)",
+        state: 'x',
+    }
+}
+
+/// `plant.f`, `[plant.params]` and `[plant.truth_params]` of `system = "linear"` (n states,
+/// m inputs); `named` is the `nonlinearity` key's choice other than "none", which `f` may not
+/// join. `None` when the file has none of the three keys.
+pub(super) fn linear_expressions(
+    v: &V<'_>,
+    (n, m): (usize, usize),
+    f: Option<Vec<String>>,
+    params: Option<BTreeMap<String, f64>>,
+    truth_params: Option<BTreeMap<String, f64>>,
+    named: Option<&str>,
+) -> Result<Option<LinearExprSpec>, ScenarioError> {
+    if f.is_none() && params.is_none() && truth_params.is_none() {
+        return Ok(None);
+    }
+    if let (Some(_), Some(name)) = (&f, named) {
+        return Err(v.src.invalid(
+            "plant.f",
+            format!("give either plant.f or nonlinearity = \"{name}\", not both (write the named nonlinearity out in plant.f if both are meant)"),
+        ));
+    }
+    let (params, truth) = model_and_truth_params(v, params, truth_params, true)?;
+    if let Some(f) = &f {
+        if f.len() != n {
+            return Err(v.src.invalid(
+                "plant.f",
+                format!("needs n = {n} expressions (one per state, in the file's coordinates x1…x{n}), got {}", f.len()),
+            ));
+        }
+        let texts: Vec<&str> = f.iter().map(String::as_str).collect();
+        compile_at(
+            v.src,
+            &texts,
+            linear_f_scope(Layout { n, m }, &params),
+            &|i| format!("plant.f[{i}]"),
+        )?;
+    }
+    Ok(Some(LinearExprSpec {
+        f,
+        params,
+        truth_params: truth,
+    }))
 }
 
 /// Compiles `texts` (keys `key_of(i)`) in `scope`, reporting the first error at its key.
@@ -160,23 +293,7 @@ pub(super) fn custom(
             out
         }
     };
-    let params = param_table(v, "plant.params", params)?;
-    let overrides = param_table(v, "plant.truth_params", truth_params)?;
-    let mut truth = params.clone();
-    for (name, x) in overrides {
-        match truth.iter_mut().find(|(p, _)| *p == name) {
-            Some(slot) => slot.1 = x,
-            None => {
-                return Err(v.src.invalid(
-                    format!("plant.truth_params.{name}"),
-                    format!(
-                        "`{name}` is not in [plant.params] (truth_params changes the value of a parameter the model has; got {} for it)",
-                        num(x)
-                    ),
-                ))
-            }
-        }
-    }
+    let (params, truth) = model_and_truth_params(v, params, truth_params, false)?;
     let spec = CustomSpec {
         n,
         m,
@@ -201,17 +318,24 @@ pub(crate) fn plant_scope<'a>(
         allow_s: false,
         params,
         what,
+        state: 'z',
     }
 }
 
-/// The scope of d(t, z, u, s): u and s allowed, the truth parameters.
-pub(crate) fn uncertainty_scope(c: &CustomSpec) -> Scope<'_> {
+/// The scope of d(t, z, u, s) (of a linear plant: d(t, x, u, s)): u and s allowed, the
+/// truth parameters.
+pub(crate) fn uncertainty_scope<'a>(p: &ExprPlant<'a>) -> Scope<'a> {
     Scope {
-        layout: Layout { n: c.n, m: c.m },
+        layout: p.layout,
         allow_u: true,
         allow_s: true,
-        params: &c.truth_params,
-        what: "the uncertainty d(t, z, u, s)",
+        params: p.truth_params,
+        what: if p.state == 'x' {
+            "the uncertainty d(t, x, u, s)"
+        } else {
+            "the uncertainty d(t, z, u, s)"
+        },
+        state: p.state,
     }
 }
 
@@ -241,36 +365,30 @@ pub(super) fn uncertainty_expressions(
     d: Option<Vec<String>>,
     plant: &PlantSpec,
 ) -> Result<Vec<String>, ScenarioError> {
-    let PlantSpec::Custom(c) = plant else {
+    let Some(c) = ExprPlant::of(plant) else {
         return Err(v.src.invalid(
             "uncertainty.kind",
             format!(
-                "\"expression\" needs system = \"custom\" (its variables z1…, u1…, s1… and params), got system = \"{}\"",
+                "\"expression\" needs system = \"custom\" (variables z1…, u1…, s1… and params) or system = \"linear\" (x1…, u1…, s1…), got system = \"{}\"",
                 plant.name()
             ),
         ));
     };
+    let (m, st) = (c.layout.m, c.state);
     let Some(d) = d else {
         return Err(v.src.invalid(
             "uncertainty",
-            format!(
-                "kind = \"expression\" needs `d`, {} expressions d(t, z, u, s)",
-                c.m
-            ),
+            format!("kind = \"expression\" needs `d`, {m} expressions d(t, {st}, u, s)"),
         ));
     };
-    if d.len() != c.m {
+    if d.len() != m {
         return Err(v.src.invalid(
             "uncertainty.d",
-            format!(
-                "needs m = {} expressions (one per input), got {}",
-                c.m,
-                d.len()
-            ),
+            format!("needs m = {m} expressions (one per input), got {}", d.len()),
         ));
     }
     let texts: Vec<&str> = d.iter().map(String::as_str).collect();
-    compile_at(v.src, &texts, uncertainty_scope(c), &|i| {
+    compile_at(v.src, &texts, uncertainty_scope(&c), &|i| {
         format!("uncertainty.d[{i}]")
     })?;
     Ok(d)

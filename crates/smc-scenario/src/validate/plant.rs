@@ -157,7 +157,14 @@ pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError
             }
             PlantSpec::External { n, m }
         }
-        RawPlant::Linear { a, b, nonlinearity } => {
+        RawPlant::Linear {
+            a,
+            b,
+            nonlinearity,
+            f,
+            params,
+            truth_params,
+        } => {
             let am = v.matrix("plant.a", &a, None, None)?;
             if am.rows != am.cols {
                 return Err(v.src.invalid(
@@ -194,6 +201,18 @@ pub(super) fn plant(v: &V<'_>, raw: RawPlant) -> Result<PlantSpec, ScenarioError
                     Nonlinearity::Lorenz
                 }
                 _ => Nonlinearity::None,
+            };
+            let named = (nl == Nonlinearity::Lorenz).then_some("lorenz");
+            let nl = match super::custom::linear_expressions(
+                v,
+                (n, bm.cols),
+                f,
+                params,
+                truth_params,
+                named,
+            )? {
+                Some(e) => Nonlinearity::Expression(Box::new(e)),
+                None => nl,
             };
             let k = n - bm.cols;
             if bm.data[..k * bm.cols].iter().all(|&x| x == 0.0) {
@@ -321,7 +340,7 @@ pub(super) fn uncertainty(
                     if matches!(plant, PlantSpec::Linear { .. } | PlantSpec::External { .. }) {
                         return Err(v.src.invalid(
                             "uncertainty.kind",
-                            "a plant given by matrices or supplied by the caller has no built-in uncertainty (use \"none\")",
+                            "a plant given by matrices or supplied by the caller has no built-in uncertainty (use \"expression\" with `d` for a linear plant, or \"none\")",
                         ));
                     }
                     if matches!(plant, PlantSpec::Manipulator(_)) && scale < 0.0 {
