@@ -202,9 +202,14 @@ fn no_heap_allocation_per_step_after_setup() {
     dhat::assert_eq!(n, 0, "state-dependent B2 closed-loop RK4: {} blocks", n);
     assert!(y.iter().all(|x| x.is_finite()) && cl.controller_fault().is_none());
 
-    // --- closed-loop RK4 with plants written as expressions (`system = "custom"`, built from
-    // the shipped files): the compiled programs evaluate into preallocated registers ---
-    for file in ["lorenz-expr.toml", "manipulator-expr.toml"] {
+    // --- closed-loop RK4 with plants written as expressions (`system = "custom"`, and
+    // `system = "linear"` with f and d in x, evaluated at x = T⁻¹ z; built from the shipped
+    // files): the compiled programs evaluate into preallocated registers and scratch ---
+    for file in [
+        "lorenz-expr.toml",
+        "manipulator-expr.toml",
+        "linear-x-expressions.toml",
+    ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("examples/scenarios")
             .join(file);
