@@ -38,9 +38,17 @@ fn mat_vec(mat: &[f64], v: &[f64], y: &mut [f64]) {
     }
 }
 
+/// A linear plant's (A*, B*, (T, T⁻¹) or `None` for T = I, expressions).
+type Parts<'a> = (
+    &'a Mat,
+    &'a Mat,
+    Option<(&'a Mat, &'a Mat)>,
+    &'a LinearExprSpec,
+);
+
 /// The linear plant's parts from the scenario: (A*, B*, T, T⁻¹) with T = None for the
 /// identity, and the expressions.
-fn parts(sc: &Scenario) -> Option<(&Mat, &Mat, Option<(&Mat, &Mat)>, &LinearExprSpec)> {
+fn parts(sc: &Scenario) -> Option<Parts<'_>> {
     let PlantSpec::Linear {
         a,
         b,

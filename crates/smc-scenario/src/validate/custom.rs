@@ -83,13 +83,16 @@ fn param_table(
     Ok(out)
 }
 
+/// Named parameter values, sorted by name.
+type Params = Vec<(String, f64)>;
+
 /// `[plant.params]` and the truth plant's values (`[plant.truth_params]` applied).
 fn model_and_truth_params(
     v: &V<'_>,
     params: Option<BTreeMap<String, f64>>,
     truth_params: Option<BTreeMap<String, f64>>,
     x_states: bool,
-) -> Result<(Vec<(String, f64)>, Vec<(String, f64)>), ScenarioError> {
+) -> Result<(Params, Params), ScenarioError> {
     let params = param_table(v, "plant.params", params, x_states)?;
     let overrides = param_table(v, "plant.truth_params", truth_params, x_states)?;
     let mut truth = params.clone();
