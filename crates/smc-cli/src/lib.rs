@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 pub mod commands;
+pub mod discretisation;
 pub mod output;
 pub mod paper;
 pub mod plot;

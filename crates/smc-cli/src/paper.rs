@@ -39,6 +39,8 @@ use smc_scenario::build::{self, ReferenceSurfacePlant};
 use smc_scenario::override_t_final;
 use smc_scenario::spec::{self as scenario, ControllerSpec, IntegratorSpec, Scenario, SurfaceSpec};
 
+pub mod beyond;
+
 /// The built-in scenario files (copies of `examples/scenarios/*.toml`).
 const BUILTIN: [(&str, &str); 6] = [
     (
@@ -623,6 +625,19 @@ fn gains_text(sc: &Scenario) -> anyhow::Result<String> {
     Ok(g)
 }
 
+/// Writes one run's `trajectory.csv`, `metrics.json` and (if given) `scenario.toml` into
+/// `runs_dir/name/`.
+fn write_run(runs_dir: &Path, name: &str, d: &Done, text: Option<&str>) -> anyhow::Result<()> {
+    let dir = runs_dir.join(name);
+    std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
+    output::write_csv(&dir.join("trajectory.csv"), &d.data)?;
+    output::write_json(&dir.join("metrics.json"), &d.metrics)?;
+    if let Some(t) = text {
+        output::write_text(&dir.join("scenario.toml"), t)?;
+    }
+    Ok(())
+}
+
 /// One row of `summary.json`.
 #[derive(Serialize)]
 struct SummaryRow<'a> {
@@ -724,20 +739,44 @@ fn load_examples(scenarios: Option<&Path>, t_final: Option<f64>) -> anyhow::Resu
     Ok(examples)
 }
 
-/// Every run of the reproduction in parallel, in the order (example, uncontrolled, methods).
+/// One run of the reproduction.
+#[derive(Clone, Copy)]
+enum Job {
+    /// The uncontrolled system of example `e`.
+    Uncontrolled(usize),
+    /// Method `k` of [`METHODS`] on example `e`.
+    Method(usize, usize),
+    /// The paper's law of example `e` by Dormand–Prince through the sliding mode
+    /// ([`beyond::filippov_variant`]).
+    Filippov(usize),
+}
+
+/// Runs per example in [`simulate_all`]'s first output: uncontrolled, the methods.
+const RUNS_PER_EXAMPLE: usize = METHODS.len() + 1;
+
+/// What [`simulate_all`] returns: the runs of the paper's figures (per example: uncontrolled,
+/// the methods), the Dormand–Prince run of each example (`Err`: why it could not run, e.g. a
+/// law without a sliding-mode integration), the discretisation comparison.
+type AllRuns = (Vec<Done>, Vec<Result<Done, String>>, beyond::Discretised);
+
+/// Every run of the reproduction in parallel, in the order (example: uncontrolled, methods,
+/// Filippov), and the discretisation comparison of [`beyond`] (its rows in the order of
+/// [`beyond::discretisation_jobs`]; `Err` with the reason when it cannot run).
 fn simulate_all(
     examples: &[Example],
     quiet: bool,
     t_final: Option<f64>,
-) -> anyhow::Result<Vec<Done>> {
-    // Jobs: (example index, method index or None = uncontrolled).
-    let jobs: Vec<(usize, Option<usize>)> = (0..examples.len())
+) -> anyhow::Result<AllRuns> {
+    let jobs: Vec<Job> = (0..examples.len())
         .flat_map(|e| {
-            std::iter::once((e, None)).chain((0..METHODS.len()).map(move |k| (e, Some(k))))
+            std::iter::once(Job::Uncontrolled(e))
+                .chain((0..METHODS.len()).map(move |k| Job::Method(e, k)))
+                .chain(std::iter::once(Job::Filippov(e)))
         })
         .collect();
+    let disc_jobs = beyond::discretisation_jobs(examples.len());
     let bar = ProgressBar::with_draw_target(
-        Some(jobs.len() as u64),
+        Some((jobs.len() + disc_jobs.len()) as u64),
         if quiet {
             ProgressDrawTarget::hidden()
         } else {
@@ -749,25 +788,48 @@ fn simulate_all(
     {
         bar.set_style(st.progress_chars("=> "));
     }
-    let results: Vec<anyhow::Result<Done>> = jobs
-        .par_iter()
-        .map(|&(e, k)| {
-            let ex = &examples[e];
-            let paper = &ex.scenarios[0].0;
-            let r = match k {
-                None => {
-                    let h = UNCONTROLLED_HORIZON[e.min(1)];
-                    simulate_uncontrolled(paper, t_final.map_or(h, |t| t.min(h)))
-                }
-                Some(0) => simulate(paper, None, METHODS[0].1),
-                Some(k) => simulate(&ex.scenarios[k].0, Some(paper), METHODS[k].1),
-            };
-            bar.inc(1);
-            r
-        })
-        .collect();
+    let (results, disc) = rayon::join(
+        || {
+            jobs.par_iter()
+                .map(|&job| {
+                    let r = match job {
+                        Job::Uncontrolled(e) => {
+                            let h = UNCONTROLLED_HORIZON[e.min(1)];
+                            simulate_uncontrolled(
+                                &examples[e].scenarios[0].0,
+                                t_final.map_or(h, |t| t.min(h)),
+                            )
+                        }
+                        Job::Method(e, 0) => {
+                            simulate(&examples[e].scenarios[0].0, None, METHODS[0].1)
+                        }
+                        Job::Method(e, k) => {
+                            let ex = &examples[e];
+                            simulate(&ex.scenarios[k].0, Some(&ex.scenarios[0].0), METHODS[k].1)
+                        }
+                        Job::Filippov(e) => simulate(
+                            &beyond::filippov_variant(&examples[e].scenarios[0].0),
+                            None,
+                            beyond::FILIPPOV_LABEL,
+                        ),
+                    };
+                    bar.inc(1);
+                    r
+                })
+                .collect::<Vec<anyhow::Result<Done>>>()
+        },
+        || beyond::discretise(examples, &disc_jobs, &bar),
+    );
     bar.finish_and_clear();
-    results.into_iter().collect()
+    let mut done = Vec::with_capacity(jobs.len());
+    let mut fil = Vec::with_capacity(examples.len());
+    for (job, r) in jobs.iter().zip(results) {
+        match job {
+            Job::Filippov(_) => fil.push(r.map_err(|e| format!("{e:#}"))),
+            _ => done.push(r?),
+        }
+    }
+    Ok((done, fil, disc))
 }
 
 /// Runs the reproduction into `out`.
@@ -780,31 +842,21 @@ pub fn run(
     let started = std::time::Instant::now();
     let examples = load_examples(scenarios, t_final)?;
     let stage = StagedDir::create(out)?;
-    let done = simulate_all(&examples, quiet, t_final)?;
+    let (done, fil, disc) = simulate_all(&examples, quiet, t_final)?;
     let mut report = report_header(t_final);
     let mut summary = Vec::new();
     let runs_dir = stage.path().join("runs");
     std::fs::create_dir_all(&runs_dir).with_context(|| runs_dir.display().to_string())?;
     let mut fig_count = 0;
     for (e, ex) in examples.iter().enumerate() {
-        let base = e * (METHODS.len() + 1);
+        let base = e * RUNS_PER_EXAMPLE;
         let unc = &done[base];
         let ctrl: Vec<&Done> = (0..METHODS.len()).map(|k| &done[base + 1 + k]).collect();
-        // Per-run files.
-        let write_run = |name: &str, d: &Done, text: Option<&str>| -> anyhow::Result<()> {
-            let dir = runs_dir.join(name);
-            std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
-            output::write_csv(&dir.join("trajectory.csv"), &d.data)?;
-            output::write_json(&dir.join("metrics.json"), &d.metrics)?;
-            if let Some(t) = text {
-                output::write_text(&dir.join("scenario.toml"), t)?;
-            }
-            Ok(())
-        };
-        write_run(&format!("{}-uncontrolled", ex.key), unc, None)?;
+        write_run(&runs_dir, &format!("{}-uncontrolled", ex.key), unc, None)?;
         for (k, d) in ctrl.iter().enumerate() {
             let sc = &ex.scenarios[k].0;
             write_run(
+                &runs_dir,
                 &format!("{}-{}", ex.key, sc.controller.law()),
                 d,
                 Some(&sc.source.text),
@@ -865,19 +917,42 @@ pub fn run(
             metrics: &unc.metrics,
         });
     }
+    // Beyond the paper: discretisation over Ts, Dormand–Prince through the sliding mode.
+    let rk4: Vec<&Done> = (0..examples.len())
+        .map(|e| &done[e * RUNS_PER_EXAMPLE + 1])
+        .collect();
+    fig_count += beyond::write_section(
+        stage.path(),
+        &runs_dir,
+        &examples,
+        &rk4,
+        &fil,
+        &disc,
+        &mut report,
+    )?;
+    for (ex, f) in examples.iter().zip(&fil) {
+        if let Ok(f) = f {
+            summary.push(SummaryRow {
+                example: ex.key,
+                method: beyond::FILIPPOV_LABEL,
+                scenario_file: &ex.scenarios[0].1,
+                metrics: &f.metrics,
+            });
+        }
+    }
+    let n_runs =
+        done.len() + fil.iter().filter(|f| f.is_ok()).count() + disc.as_ref().map_or(0, Vec::len);
     let wall = started.elapsed().as_secs_f64();
     let _ = writeln!(
         report,
-        "---\n{fig_count} figures, {} runs, {wall:.2} s wall time (simulation and figures).",
-        done.len()
+        "---\n{fig_count} figures, {n_runs} runs, {wall:.2} s wall time (simulation and figures).",
     );
     output::write_text(&stage.file("report.md"), &report)?;
     output::write_json(&stage.file("summary.json"), &summary)?;
     let dir: PathBuf = stage.commit()?;
     if !quiet {
         eprintln!(
-            "smc paper: {fig_count} figures, {} runs, report {} ({wall:.2} s)",
-            done.len(),
+            "smc paper: {fig_count} figures, {n_runs} runs, report {} ({wall:.2} s)",
             dir.join("report.md").display()
         );
     }

@@ -34,7 +34,7 @@ const FIGURES: [&str; 17] = [
     "fig17_lorenz_kappa_hat",
 ];
 
-const RUNS: [&str; 8] = [
+const RUNS: [&str; 10] = [
     "duffing-uncontrolled",
     "duffing-paper-asta",
     "duffing-tsmc-lmi",
@@ -43,6 +43,18 @@ const RUNS: [&str; 8] = [
     "lorenz-paper-asta",
     "lorenz-tsmc-lmi",
     "lorenz-smc-ndo",
+    "duffing-filippov",
+    "lorenz-filippov",
+];
+
+/// The figures beyond the paper's (issue 16): the discretisation over Ts, its traces at
+/// Ts = 1 ms, Dormand–Prince through the sliding mode next to RK4.
+const BEYOND: [&str; 5] = [
+    "discretisation_ts_sweep",
+    "discretisation_duffing",
+    "discretisation_lorenz",
+    "filippov_duffing",
+    "filippov_lorenz",
 ];
 
 /// Every number in a table row after the method name, `—` excluded.
@@ -88,7 +100,7 @@ fn paper_writes_every_figure_run_and_the_comparison_table() {
         .status()
         .unwrap();
     assert!(st.success(), "smc paper failed: {st}");
-    for f in FIGURES {
+    for f in FIGURES.iter().chain(&BEYOND) {
         for ext in ["svg", "png"] {
             let p = out.join(format!("{f}.{ext}"));
             let len = std::fs::metadata(&p)
@@ -167,8 +179,46 @@ fn paper_writes_every_figure_run_and_the_comparison_table() {
     assert!(report.contains("k1 = 15") && report.contains("k1 = 2.1"));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary.as_array().unwrap().len(), 8);
+    // the eight runs of the figures, then the two Dormand–Prince runs
+    let rows = summary.as_array().unwrap();
+    assert_eq!(rows.len(), 10);
     check_json_finite(&summary, "summary");
+    for (row, ex) in rows[8..].iter().zip(["duffing", "lorenz"]) {
+        assert_eq!(row["example"], ex);
+        assert_eq!(row["metrics"]["integrator"], "dopri5");
+        assert!(row["metrics"]["rhs_evaluations"].as_u64().unwrap() > 0);
+        assert!(
+            row["metrics"]["sliding"].is_object(),
+            "events in the summary"
+        );
+    }
+    // the discretisation table next to its figure: 2 loops × 4 periods × 2 laws
+    let csv = std::fs::read_to_string(out.join("discretisation_ts_sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 17, "{csv}");
+    assert!(lines[0].starts_with("loop,ts,discretisation,"));
+    for (k, l) in lines[1..].iter().enumerate() {
+        let c: Vec<&str> = l.split(',').collect();
+        assert_eq!(c[0], if k < 8 { "duffing" } else { "lorenz" });
+        assert_eq!(c[2], if k % 2 == 0 { "explicit" } else { "implicit" });
+        let kappa: f64 = c[8].parse().unwrap();
+        assert!(kappa.is_finite() && kappa >= 1.0, "{l}");
+    }
+    let md = std::fs::read_to_string(out.join("discretisation_ts_sweep.md")).unwrap();
+    assert_eq!(md.lines().count(), 18);
+    assert!(report.contains(&md), "the table is in the report");
+    for f in BEYOND {
+        assert!(report.contains(&format!("({f}.png)")), "report lacks {f}");
+    }
+    // the integration table: an RK4 and a Dormand–Prince row per example, with counts
+    let integ: Vec<&str> = report
+        .lines()
+        .filter(|l| l.contains("| RK4 h = 1e-4 |") || l.contains("| Dormand–Prince + Filippov"))
+        .collect();
+    assert_eq!(integ.len(), 4, "{integ:?}");
+    assert!(integ
+        .iter()
+        .all(|l| l.split('|').nth(3).unwrap().trim().parse::<u64>().unwrap() > 0));
     // No staging directory left beside the output.
     let parent = out.parent().unwrap();
     let name = out.file_name().unwrap().to_string_lossy().into_owned();

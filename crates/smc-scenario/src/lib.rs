@@ -12,11 +12,12 @@
 //! | `validate` | raw → checked, one function per table (private; [`parse`] calls it) |
 //! | [`build`] | checked scenario → library objects (plant, surface, law, controller) |
 //! | [`design`] | the design analysis of `smc check` as a value ([`design::DesignReport`]) |
+//! | [`discretisation`] | the explicit vs implicit comparison of the law in sampled-data mode |
 //! | [`run`] | simulator options and one simulation with the scenario's integrator |
 //! | [`sweep`] | the Monte Carlo engine: seeded draws, `run_one`, summary statistics |
 //! | [`tune`] | gain design over Monte Carlo draws with the theorems as hard constraints |
 //!
-//! Module dependencies point one way: `spec ← validate ← build ← {design, sweep}`.
+//! Module dependencies point one way: `spec ← validate ← build ← {design, sweep, discretisation}`.
 //!
 //! ```no_run
 //! let sc = smc_scenario::load(std::path::Path::new("examples/scenarios/lorenz.toml"))?;
@@ -30,6 +31,7 @@
 
 pub mod build;
 pub mod design;
+pub mod discretisation;
 pub mod expr;
 mod locate;
 pub mod raw;
