@@ -984,3 +984,209 @@ fn sweep_and_merge_into_a_directory_another_smc_holds_are_refused() {
     run_sweep(&sc, &opts(2, 1), &out2).unwrap();
     assert!(!lock_of(&out2).exists());
 }
+
+/// `lorenz-filippov.toml` (Dormand–Prince through the sliding mode) shortened to 1.2 s (past
+/// the sliding onset at ≈ 0.84 s), with a `[sweep]` table.
+fn lorenz_filippov(sweep: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios");
+    let text = fs::read_to_string(root.join("lorenz-filippov.toml")).unwrap();
+    assert!(text.contains("t_final = 3.0"));
+    format!(
+        "{}\n{sweep}",
+        text.replace("t_final = 3.0", "t_final = 1.2")
+    )
+}
+
+/// The metric columns of a sweep row that `smc run`'s metrics have under another name, from
+/// `m` and `t_reached`.
+fn row_metrics_of(cols: &Columns, m: &smc_sim::Metrics, t_reached: f64) -> Vec<(String, f64)> {
+    let mut out = vec![
+        ("t_reached".to_string(), Some(t_reached)),
+        ("reaching_time".into(), m.reaching_time),
+        ("convergence_time_1e-2".into(), m.convergence_time_1e2),
+        ("convergence_time_1e-3".into(), m.convergence_time_1e3),
+        ("iae".into(), Some(m.iae)),
+        ("ise".into(), Some(m.ise)),
+        ("itae".into(), Some(m.itae)),
+        ("control_energy".into(), Some(m.control_energy)),
+        ("final_norm_z".into(), Some(m.final_norm_z)),
+        ("final_kappa_hat".into(), m.final_kappa_hat),
+        ("rhs_evaluations".into(), Some(m.rhs_evals as f64)),
+        ("accepted_steps".into(), Some(m.accepted_steps as f64)),
+    ];
+    for (i, (&a, &tv)) in m.max_abs_u.iter().zip(&m.total_variation_u).enumerate() {
+        out.push((format!("max_abs_u_{}", i + 1), Some(a)));
+        out.push((format!("total_variation_u_{}", i + 1), Some(tv)));
+    }
+    assert!(out.iter().all(|(k, _)| cols.metrics.contains(k)));
+    out.into_iter()
+        .map(|(k, v)| (k, v.expect("every compared metric is present")))
+        .collect()
+}
+
+/// A sweep of an `integrator.sliding = "filippov"` scenario runs (it was refused): each row's
+/// metrics are, bit for bit, those of the full recorded run of the same draw (what `smc run`
+/// computes from its record), the metrics-only run's located events are those of the recorded
+/// run, and the draws actually differ.
+#[test]
+fn filippov_sweep_rows_equal_the_recorded_runs_of_the_same_draws() {
+    let sc = load(&lorenz_filippov(
+        "[sweep]\ninitial_state_min = [1.5, 3.5, -5.5]\ninitial_state_max = [2.5, 4.5, -4.5]\nuncertainty_scale = [0.8, 1.2]\n",
+    ));
+    let spec = spec_of(&sc);
+    let cols = Columns::new(&sc, &spec);
+    let mut rhs = Vec::new();
+    for i in 0..3 {
+        let row = smc_scenario::sweep::run_one(&sc, &spec, &cols, 11, i);
+        assert!(row.success, "run {i}: {}", row.reason);
+        let d = draw(&sc, &spec, 11, i);
+        let (_, truth) = smc_scenario::sweep::draw::apply(&sc, &d);
+        // smc run's path: build, simulate with the typed parts, metrics from the record
+        let built = smc_scenario::build::build(&truth).unwrap();
+        let opts = smc_scenario::run::sim_options(&truth);
+        let full = smc_scenario::run::simulate_built(&truth, built, &opts, &mut |_| {}).unwrap();
+        assert!(full.stop.is_completed());
+        let sl = full
+            .metrics
+            .sliding
+            .as_ref()
+            .expect("events in the metrics");
+        assert_eq!(sl.entries, 1, "run {i}: {sl:?}");
+        assert!(sl.sliding_at_end);
+        for (k, v) in row_metrics_of(&cols, &full.metrics, full.t_reached) {
+            let j = cols.metrics.iter().position(|c| *c == k).unwrap();
+            assert_eq!(row.metrics[j], Some(v), "run {i}, {k}");
+        }
+        assert_eq!(row.metrics[0], Some(1.0), "completed");
+        // the metrics-only run: the same metrics, the events included
+        let built = smc_scenario::build::build(&truth).unwrap();
+        let (mo, _) =
+            smc_scenario::run::simulate_metrics(&truth, built.plant, built.controller, &opts, &[])
+                .unwrap();
+        assert_eq!(mo.record.len(), 0, "no rows stored");
+        let (mut a, mut b) = (mo.metrics.clone(), full.metrics.clone());
+        a.wall_seconds = 0.0;
+        b.wall_seconds = 0.0;
+        assert_eq!(a, b, "run {i}");
+        rhs.push(full.metrics.rhs_evals);
+    }
+    assert!(
+        rhs[0] != rhs[1] && rhs[1] != rhs[2],
+        "draws differ: {rhs:?}"
+    );
+}
+
+/// The number(s) of the first `"key": …` of a JSON text, parsed by Rust's exact `f64` parser
+/// (serde_json's default float parser may be one ulp off, and the comparison is bit for bit).
+fn json_numbers(text: &str, key: &str) -> Vec<f64> {
+    let pat = format!("\"{key}\": ");
+    let at = text.find(&pat).unwrap_or_else(|| panic!("no {key}")) + pat.len();
+    let rest = &text[at..];
+    let raw = if rest.starts_with('[') {
+        &rest[1..rest.find(']').unwrap()]
+    } else {
+        &rest[..rest.find([',', '\n']).unwrap()]
+    };
+    raw.split(',')
+        .map(|x| x.trim().parse().unwrap_or_else(|_| panic!("{key}: {x:?}")))
+        .collect()
+}
+
+/// `smc sweep` of a Filippov scenario whose draw is the file itself (a degenerate box) gives
+/// per-run metrics equal to `smc run`'s metrics.json; a random sample period or measurement
+/// noise is refused at its key (exit code 2).
+#[test]
+fn binary_filippov_sweep_equals_smc_run_and_refuses_sampling_and_noise() {
+    let dir = tmp("filippov-bin");
+    fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("lf.toml");
+    fs::write(
+        &file,
+        lorenz_filippov(
+            "[sweep]\ninitial_state_min = [2.0, 4.0, -5.0]\ninitial_state_max = [2.0, 4.0, -5.0]\n",
+        ),
+    )
+    .unwrap();
+    let smc = env!("CARGO_BIN_EXE_smc");
+    let run = |args: &[&str]| Command::new(smc).args(args).output().unwrap();
+    let f = file.to_str().unwrap();
+    let (sw, one) = (dir.join("sw"), dir.join("one"));
+    let o = run(&[
+        "sweep",
+        f,
+        "--runs",
+        "2",
+        "--quiet",
+        "--out",
+        sw.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&[
+        "run",
+        f,
+        "--quiet",
+        "--no-figures",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = read(&one, "metrics.json");
+    let m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(m["sliding"]["entries"], 1);
+    let csv = read(&sw, "runs.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |row: &[&str], k: &str| -> f64 {
+        let j = header.iter().position(|h| *h == k).unwrap();
+        row[j].parse().unwrap()
+    };
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2);
+    for row in &rows {
+        assert_eq!(
+            row[header.iter().position(|h| *h == "success").unwrap()],
+            "true"
+        );
+        for (k, key) in [
+            ("iae", "iae"),
+            ("itae", "itae"),
+            ("control_energy", "control_energy"),
+            ("final_norm_z", "final_norm_z"),
+            ("final_kappa_hat", "final_kappa_hat"),
+            ("rhs_evaluations", "rhs_evaluations"),
+            ("accepted_steps", "accepted_steps"),
+            ("t_reached", "t_final"),
+        ] {
+            assert_eq!(col(row, k), json_numbers(&text, key)[0], "{k}");
+        }
+        let tv = json_numbers(&text, "total_variation_u");
+        assert_eq!(tv.len(), 2);
+        for (i, v) in tv.iter().enumerate() {
+            assert_eq!(col(row, &format!("total_variation_u_{}", i + 1)), *v);
+        }
+    }
+    for (table, key) in [
+        ("ts = [1e-3, 2e-3]", "sweep.ts"),
+        (
+            "measurement_noise_std = 1e-4",
+            "sweep.measurement_noise_std",
+        ),
+    ] {
+        let bad = dir.join("bad.toml");
+        fs::write(&bad, lorenz_filippov(&format!("[sweep]\n{table}\n"))).unwrap();
+        let out = dir.join("bad-out");
+        let o = run(&[
+            "sweep",
+            bad.to_str().unwrap(),
+            "--runs",
+            "1",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{table}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(key) && err.contains("filippov"), "{err}");
+    }
+    let _ = fs::remove_dir_all(&dir);
+}

@@ -126,17 +126,15 @@ fn simulate_metrics_dim<const D: usize, P: Plant<f64>, C: Controller<f64>>(
     opts: &SimOptions,
     extra_z_eps: &[f64],
 ) -> Result<(SimOutcome, Vec<SettleTime>), RunError> {
-    if sc.sliding.is_some() {
-        // the event-located path records into a Record; metrics-only runs do not have it
-        return Err(RunError::Config(smc_sim::ConfigError::InvalidOption {
-            name: "sliding",
-            value: f64::NAN,
-            requirement: "integrator.sliding = \"filippov\" is not supported by metrics-only runs (smc sweep)",
-        }));
-    }
     let mut sim = Simulation::new(plant, controller, opts)?;
     let dim = sim.ode_dim();
     let z0 = sc.simulation.initial_state.clone();
+    if let (Some(fo), smc_integrate::StepperConfig::Dopri5(dpo)) = (&sc.sliding, &sc.integrator) {
+        // the event-located loop of `simulate`, with the metrics computed on the fly
+        // (Simulation::run_filippov_metrics_only: the same metrics, events included)
+        let mut dp = smc_integrate::DormandPrince::new(*dpo, dim)?.with_dense_output(true);
+        return Ok(sim.run_filippov_metrics_only(&mut dp, &z0, fo, None, extra_z_eps)?);
+    }
     with_stepper!(D, sc, dim, |stepper| Ok(sim.run_metrics_only(
         &mut stepper,
         &z0,

@@ -12,7 +12,7 @@ use crate::options::{SimOptions, ValidOptions};
 use crate::record::{Record, Sample};
 use crate::sliding::{
     bisect, dense, too_many_events, EventKind, Filippov, FilippovOptions, SlidingEvent,
-    SlidingSystem,
+    SlidingSummary, SlidingSystem,
 };
 use crate::stream::MetricsAccumulator;
 
@@ -149,18 +149,7 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
         fo: &FilippovOptions,
         observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
     ) -> Result<SimOutcome, ConfigError> {
-        fo.validate()?;
-        if self.opts.sampling().is_some() {
-            return Err(ConfigError::InvalidOption {
-                name: "sliding",
-                value: f64::NAN,
-                requirement: "event-located sliding needs continuous mode",
-            });
-        }
-        let mut fil = Filippov::new(&mut self.cl)?;
-        if dp.dense_step().is_none() {
-            *dp = dp.clone().with_dense_output(true);
-        }
+        let mut fil = self.filippov_setup(dp, fo)?;
         let fo = *fo;
         self.run_record(dp, z0, observer, &mut |run, cl, dp| {
             run.events = Some(Vec::new());
@@ -180,6 +169,67 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
         observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
         extra_z_eps: &[f64],
     ) -> Result<(SimOutcome, Vec<SettleTime>), ConfigError> {
+        let sampling = self.opts.sampling();
+        self.run_metrics_sink(stepper, z0, observer, extra_z_eps, &mut |run, cl, st| {
+            run.plain(cl, st, sampling)
+        })
+    }
+
+    /// As [`Simulation::run_filippov`], but with the grid points going into a
+    /// [`MetricsAccumulator`] as in [`Simulation::run_metrics_only`]: the same event-located
+    /// loop, so the outcome's metrics — [`Metrics::sliding`] with every located event
+    /// included — are those of [`Simulation::run_filippov`] bit for bit; the record is empty.
+    /// The events themselves are few (a handful per run on the paper's loops, at most
+    /// [`FilippovOptions::max_events`]) and kept as in `run_filippov`; no trajectory row is
+    /// stored. What a sweep of an `integrator.sliding = "filippov"` scenario runs.
+    pub fn run_filippov_metrics_only(
+        &mut self,
+        dp: &mut DormandPrince,
+        z0: &[f64],
+        fo: &FilippovOptions,
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+        extra_z_eps: &[f64],
+    ) -> Result<(SimOutcome, Vec<SettleTime>), ConfigError> {
+        let mut fil = self.filippov_setup(dp, fo)?;
+        let fo = *fo;
+        self.run_metrics_sink(dp, z0, observer, extra_z_eps, &mut |run, cl, dp| {
+            run.events = Some(Vec::new());
+            run.filippov(cl, dp, &mut fil, &fo)
+        })
+    }
+
+    /// The checks and the machinery of an event-located run ([`Simulation::run_filippov`]);
+    /// switches on `dp`'s dense output.
+    fn filippov_setup(
+        &mut self,
+        dp: &mut DormandPrince,
+        fo: &FilippovOptions,
+    ) -> Result<Filippov, ConfigError> {
+        fo.validate()?;
+        if self.opts.sampling().is_some() {
+            return Err(ConfigError::InvalidOption {
+                name: "sliding",
+                value: f64::NAN,
+                requirement: "event-located sliding needs continuous mode",
+            });
+        }
+        let fil = Filippov::new(&mut self.cl)?;
+        if dp.dense_step().is_none() {
+            *dp = dp.clone().with_dense_output(true);
+        }
+        Ok(fil)
+    }
+
+    /// A run of `drive` into a [`MetricsAccumulator`] (the events of `drive`, if it tracks any,
+    /// into [`Metrics::sliding`] as [`Metrics::from_record`] puts them there).
+    fn run_metrics_sink<St: Stepper>(
+        &mut self,
+        stepper: &mut St,
+        z0: &[f64],
+        observer: Option<&mut dyn FnMut(&Sample<'_>) -> Flow>,
+        extra_z_eps: &[f64],
+        drive: &mut Drive<'_, P, C, St, MetricsAccumulator>,
+    ) -> Result<(SimOutcome, Vec<SettleTime>), ConfigError> {
         let q = self.cl.memory_dim();
         let labels: Vec<_> = (0..q)
             .map(|i| self.cl.controller().memory_label(i))
@@ -192,12 +242,13 @@ impl<P: Plant<f64>, C: Controller<f64>> Simulation<P, C> {
             &SETTLE_EPS,
             extra_z_eps,
         );
-        let sampling = self.opts.sampling();
-        let (mut out, acc, _) =
-            self.run_sink(stepper, z0, observer, |_| Ok(acc), &mut |run, cl, st| {
-                run.plain(cl, st, sampling)
-            })?;
-        let (metrics, extra) = acc.finish(out.metrics_counters());
+        let (mut out, acc, events) = self.run_sink(stepper, z0, observer, |_| Ok(acc), drive)?;
+        let (mut metrics, extra) = acc.finish(out.metrics_counters());
+        if let Some(events) = events {
+            // the time of the last grid row, as Metrics::from_record takes it
+            let t_end = acc.last_time().unwrap_or(0.0);
+            metrics.sliding = Some(SlidingSummary::new(&events, t_end));
+        }
         out.metrics = metrics;
         out.record = Record::with_capacity(0, self.cl.state_dim(), self.cl.input_dim(), q, labels);
         Ok((out, extra))

@@ -136,6 +136,10 @@ impl MetricsAccumulator {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+    /// The time of the last row seen (None before the first).
+    pub fn last_time(&self) -> Option<f64> {
+        (self.len > 0).then_some(self.t_prev)
+    }
 
     /// Takes one grid row `(t, z, u, s, w)` (u of length m).
     pub fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]) {

@@ -181,6 +181,22 @@ pub(crate) fn validate(raw: RawScenario, source: Source) -> Result<Scenario, Sce
         ));
     }
     let sweep = validate_spec(raw.sweep, &source, &plant, &uncertainty, &simulation)?;
+    if let (Some(_), Some(sw)) = (&sliding, &sweep) {
+        // the event-located integration is continuous-time and locates the events of the
+        // controller's own s: no random sample period, no noisy measurement of z
+        if sw.ts.is_some() {
+            return Err(source.invalid(
+                "sweep.ts",
+                "a random sample period makes the runs sampled-data; integrator.sliding = \"filippov\" needs continuous mode",
+            ));
+        }
+        if sw.measurement_noise_std > 0.0 {
+            return Err(source.invalid(
+                "sweep.measurement_noise_std",
+                "measurement noise is not supported with integrator.sliding = \"filippov\" (the sliding motion is located on the noise-free s)",
+            ));
+        }
+    }
     let name = match raw.name {
         Some(n) if n.chars().count() > MAX_NAME_CHARS => {
             return Err(source.invalid(
