@@ -67,6 +67,9 @@ pub fn trace_figure(loop_name: &str, ts: f64, rows: &[&Comparison]) -> Figure {
     )
 }
 
+/// One panel of the Ts sweep: title, y label and the value of a row.
+type Quantity<'a> = (&'a str, &'a str, &'a dyn Fn(&Comparison) -> f64);
+
 /// The Ts sweep: the four table quantities against log10 Ts, one curve per loop and
 /// discretisation (explicit solid and thin, implicit thick, one colour per loop). A quantity
 /// that is not defined for a row (never reached) is left out of its curve.
@@ -78,7 +81,7 @@ pub fn ts_sweep_figure(rows: &[Comparison]) -> Figure {
         }
     }
     let log = |x: f64| if x > 0.0 { x.log10() } else { f64::NAN };
-    let quantities: [(&str, &str, &dyn Fn(&Comparison) -> f64); 4] = [
+    let quantities: [Quantity<'_>; 4] = [
         (
             "sup ‖s‖ after reaching",
             "log10 sup ‖s‖",

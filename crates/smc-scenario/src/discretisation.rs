@@ -38,9 +38,9 @@ pub enum DiscretisationError {
         name: String,
         /// Sample period (s).
         ts: f64,
-        /// The builder's error.
+        /// The builder's error (boxed: it is large, and this is the cold path).
         #[source]
-        source: ScenarioError,
+        source: Box<ScenarioError>,
     },
     /// The simulator refused the configuration.
     #[error("{name} at Ts = {ts:e}: run")]
@@ -49,9 +49,9 @@ pub enum DiscretisationError {
         name: String,
         /// Sample period (s).
         ts: f64,
-        /// The run's error.
+        /// The run's error (boxed: it is large, and this is the cold path).
         #[source]
-        source: RunError,
+        source: Box<RunError>,
     },
     /// The run stopped before the end of the horizon.
     #[error("{name} at Ts = {ts:e}: run stopped: {status}")]
@@ -140,7 +140,7 @@ pub fn run_variant(sc: &Scenario, loop_name: &str) -> Result<Comparison, Discret
     let built = build::build(sc).map_err(|source| DiscretisationError::Build {
         name: sc.name.clone(),
         ts,
-        source,
+        source: Box::new(source),
     })?;
     let opts = run::sim_options(sc);
     let out =
@@ -148,7 +148,7 @@ pub fn run_variant(sc: &Scenario, loop_name: &str) -> Result<Comparison, Discret
             DiscretisationError::Run {
                 name: sc.name.clone(),
                 ts,
-                source,
+                source: Box::new(source),
             }
         })?;
     if !out.stop.is_completed() {
