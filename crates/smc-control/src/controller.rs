@@ -156,8 +156,10 @@ where
     law: R,
     qb: OMatrix<T, M, M>,
     qb_inv: OMatrix<T, M, M>,
-    /// `(QB*)⁻¹ = I` exactly (both of the paper's examples): `u = −(ṡ_drift + r)`.
-    qb_inv_identity: bool,
+    /// Which body [`Controller::compute`] runs, decided at construction.
+    path: Path,
+    /// `path == Path::ConstantIdentity`, the first test of [`Controller::compute`].
+    identity_path: bool,
     ctx: LawContext<T>,
     condition: f64,
     saturation: Option<(T, Saturation)>,
@@ -296,13 +298,15 @@ where
                 })
             }
         };
+        let path = Path::new(qb_inv_identity, varying.is_some(), implicit.is_some());
         Ok(Self {
             surface,
             model,
             law,
             qb,
             qb_inv,
-            qb_inv_identity,
+            path,
+            identity_path: path == Path::ConstantIdentity,
             ctx: LawContext { qb_norm: smax },
             condition,
             saturation,
@@ -460,6 +464,38 @@ where
             condition,
         }),
         _ => Err(ill),
+    }
+}
+
+/// The body [`Controller::compute`] runs, fixed at construction. The constant-`B*` explicit
+/// cases are separate monomorphisations of [`SlidingModeController::compute_into`] (the
+/// `(QB*)⁻¹ = I` shortcut a const parameter), so the hot path of a constant `B*` tests one
+/// construction-time value, as it did before the state-dependent gain and the implicit
+/// discretisation existed (then: `(QB*)⁻¹ = I` inside the body).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Path {
+    /// Constant `B*`, explicit law, `(QB*)⁻¹ = I` exactly (both of the paper's examples):
+    /// `u = −(ṡ_drift + r)`.
+    ConstantIdentity,
+    /// Constant `B*`, explicit law, `u = −(QB*)⁻¹(ṡ_drift + r)`.
+    Constant,
+    /// State-dependent `B*(t, z)`, explicit law: the per-evaluation update first.
+    Varying,
+    /// The implicit discretisation (constant or state-dependent `B*`).
+    Implicit,
+}
+
+impl Path {
+    fn new(qb_inv_identity: bool, varying: bool, implicit: bool) -> Self {
+        if implicit {
+            Path::Implicit
+        } else if varying {
+            Path::Varying
+        } else if qb_inv_identity {
+            Path::ConstantIdentity
+        } else {
+            Path::Constant
+        }
     }
 }
 
@@ -695,16 +731,20 @@ where
         self.fault = None;
         self.init_memory(t0, z0, w0);
     }
+    // always inlined: this dispatcher of three calls is above the inliner's threshold, and a
+    // call to it costs ~30 instructions per evaluation (benches/icount.sh)
+    #[inline(always)]
     fn compute(&mut self, t: T, z: &[T], w: &[T], out: ControlOutput<'_, T>) {
-        if self.implicit.is_some() {
-            self.compute_implicit(t, z, w, out.u, out.s, out.dw);
-            return;
-        }
-        // decided at construction: a constant B* never enters the per-evaluation update
-        if self.varying.is_some() {
-            self.compute_varying(t, z, w, out.u, out.s, out.dw);
+        // decided at construction: a constant B* never enters the per-evaluation update. One
+        // compare on the paper's path, two on the other constant one: the first test reads a
+        // separate bool, because a `match` on `path` (or an `if` chain on it alone) becomes a
+        // jump table or a range test, 2–5 instructions more per evaluation (benches/icount.sh)
+        if self.identity_path {
+            self.compute_into::<true>(t, z, w, out.u, out.s, out.dw);
+        } else if self.path == Path::Constant {
+            self.compute_into::<false>(t, z, w, out.u, out.s, out.dw);
         } else {
-            self.compute_into(t, z, w, out.u, out.s, out.dw);
+            self.compute_special(t, z, w, out.u, out.s, out.dw);
         }
     }
     fn fault(&self) -> Option<ControllerFault> {
@@ -741,6 +781,18 @@ where
     M: Dim,
     DefaultAllocator: Allocator<N> + Allocator<M> + Allocator<M, M> + Allocator<N, M>,
 {
+    /// [`Controller::compute`] for [`Path::Varying`] and [`Path::Implicit`].
+    #[inline(never)]
+    fn compute_special(&mut self, t: T, z: &[T], w: &[T], u: &mut [T], s: &mut [T], dw: &mut [T]) {
+        match self.path {
+            Path::Implicit => self.compute_implicit(t, z, w, u, s, dw),
+            Path::Varying => self.compute_varying(t, z, w, u, s, dw),
+            // not reached: `compute` takes these two itself
+            Path::ConstantIdentity => self.compute_into::<true>(t, z, w, u, s, dw),
+            Path::Constant => self.compute_into::<false>(t, z, w, u, s, dw),
+        }
+    }
+
     /// [`Controller::compute`] for a state-dependent `B*(t, z)`: the per-evaluation update of
     /// `QB*`, `(QB*)⁻¹` and `‖QB*‖` ([`SlidingModeController::update_input_gain`]), then the
     /// same body as the constant case. On a fault: s is the surface's value, u is NaN, ẇ = 0.
@@ -749,7 +801,8 @@ where
         match self.update_input_gain(t, z) {
             Ok(()) => {
                 self.fault = None;
-                self.compute_into(t, z, w, u, s, dw);
+                // (QB*)⁻¹ of a state-dependent B* is never taken as exactly I
+                self.compute_into::<false>(t, z, w, u, s, dw);
             }
             Err(f) => {
                 self.fault = Some(f);
@@ -1008,8 +1061,19 @@ where
     /// and the guarantee of arguments is lost when the call is inlined early), so `s` and the
     /// matrices are not stored and reloaded around every partial sum (fewer instructions even
     /// with the call counted; `benches/icount.rs` has the numbers).
+    ///
+    /// `QB_INV_IDENTITY`: `(QB*)⁻¹ = I` exactly, so `u = −(ṡ_drift + r)` (a const parameter, so
+    /// that the test is made once, in [`Controller::compute`]'s dispatch on [`Path`]).
     #[inline(never)]
-    fn compute_into(&mut self, t: T, z: &[T], w: &[T], u: &mut [T], s: &mut [T], dw: &mut [T]) {
+    fn compute_into<const QB_INV_IDENTITY: bool>(
+        &mut self,
+        t: T,
+        z: &[T],
+        w: &[T],
+        u: &mut [T],
+        s: &mut [T],
+        dw: &mut [T],
+    ) {
         // m (and the slice lengths below) are compile-time constants when `M` is `Const`, so
         // that the law, inlined here, and the loops below unroll without bounds checks.
         let m = M::try_to_usize().unwrap_or(self.r.len());
@@ -1028,7 +1092,7 @@ where
         self.law.eval(&self.ctx, s, w, r, dw);
 
         // u = −(QB*)⁻¹ (ṡ_drift + r)
-        if self.qb_inv_identity {
+        if QB_INV_IDENTITY {
             // for finite values the same as the product below (0 + 1·x + 0·y = x), without the m²
             // products
             for ((ui, &d), &ri) in u.iter_mut().zip(sdot.iter()).zip(r.iter()) {
