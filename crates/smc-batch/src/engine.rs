@@ -360,47 +360,83 @@ impl WithSimd for Job<'_, '_> {
     }
 }
 
+/// Trajectories per block: the chunks (lane groups of W) that share one time loop and advance
+/// stage by stage together (`block`); 128 keeps a block's states and RK4 sums in the L1 cache.
+const BLOCK_TRAJECTORIES: usize = 128;
+
 #[inline(always)]
 fn all_groups<const W: usize>(p: &Prepared<'_>) -> Vec<LaneResult> {
     let k = p.trajs.len();
     let mut out: Vec<Option<LaneResult>> = vec![None; k];
+    let per_block = (BLOCK_TRAJECTORIES / W).max(1) * W;
     let mut start = 0;
     while start < k {
-        let end = (start + W).min(k);
-        let idx: [usize; W] =
-            core::array::from_fn(|l| if start + l < end { start + l } else { start });
-        let active: [bool; W] = core::array::from_fn(|l| start + l < end);
-        let res = match p.design.nominal {
-            PlantParams::Lorenz(_) => match p.lorenz::<W>(&idx) {
-                Ok(pl) => Ok(group::<W, 2, _>(p, &p.ctl::<W, 2>(&idx), &pl, &idx, active)),
-                Err(e) => Err(e),
-            },
-            PlantParams::Duffing(_) => match p.duffing::<W>(&idx) {
-                Ok(pl) => Ok(group::<W, 1, _>(p, &p.ctl::<W, 1>(&idx), &pl, &idx, active)),
-                Err(e) => Err(e),
-            },
-        };
-        match res {
-            Ok(rs) => {
-                for (l, r) in rs.into_iter().enumerate() {
-                    if let Some(r) = r {
-                        out[start + l] = Some(r);
-                    }
-                }
+        let block_end = (start + per_block).min(k);
+        match p.design.nominal {
+            PlantParams::Lorenz(_) => {
+                run_block::<W, 2, _>(p, start, block_end, &mut out, |idx| p.lorenz::<W>(idx))
             }
-            Err(e) => {
-                // a group that cannot be assembled (mixed uncertainty kinds): its lanes fail
-                for j in start..end {
-                    out[j] = Some(setup_result(p, j, format!("{e}")));
-                }
+            PlantParams::Duffing(_) => {
+                run_block::<W, 1, _>(p, start, block_end, &mut out, |idx| p.duffing::<W>(idx))
             }
         }
-        start = end;
+        start = block_end;
     }
     out.into_iter()
         .enumerate()
         .map(|(j, r)| r.unwrap_or_else(|| setup_result(p, j, "not run".into())))
         .collect()
+}
+
+/// Assembles the chunks of trajectories `start..end` (groups of W; padding lanes repeat the
+/// chunk's first trajectory), runs them as one block and stores their results in `out`. A chunk
+/// that cannot be assembled (mixed uncertainty kinds) fails its lanes and leaves the others.
+#[inline(always)]
+fn run_block<const W: usize, const M: usize, P: LanePlant<W, M>>(
+    p: &Prepared<'_>,
+    start: usize,
+    end: usize,
+    out: &mut [Option<LaneResult>],
+    plant_of: impl Fn(&[usize; W]) -> Result<P, BatchError>,
+) {
+    let mut chunks = Vec::new();
+    let mut first = start;
+    while first < end {
+        let last = (first + W).min(end);
+        let idx: [usize; W] =
+            core::array::from_fn(|l| if first + l < last { first + l } else { first });
+        let active: [bool; W] = core::array::from_fn(|l| first + l < last);
+        match plant_of(&idx) {
+            Ok(pl) => chunks.push(ChunkSpec {
+                ctl: p.ctl::<W, M>(&idx),
+                plant: pl,
+                idx,
+                active,
+            }),
+            Err(e) => {
+                for j in first..last {
+                    out[j] = Some(setup_result(p, j, format!("{e}")));
+                }
+            }
+        }
+        first = last;
+    }
+    for (spec, rs) in chunks.iter().zip(block(p, &chunks)) {
+        for (l, r) in rs.into_iter().enumerate() {
+            if let Some(r) = r {
+                out[spec.idx[l]] = Some(r);
+            }
+        }
+    }
+}
+
+/// One lane group of a block: its controller, plant, trajectory indices and which lanes are
+/// real (not padding).
+struct ChunkSpec<const W: usize, const M: usize, P> {
+    ctl: Ctl<W, M>,
+    plant: P,
+    idx: [usize; W],
+    active: [bool; W],
 }
 
 fn setup_result(p: &Prepared<'_>, k: usize, why: String) -> LaneResult {
@@ -439,48 +475,90 @@ fn clip_step(t: f64, h: f64, t_end: f64) -> (f64, f64) {
     }
 }
 
-/// One lane group over the whole horizon: `smc_sim`'s continuous loop (`Run::continuous`).
+/// The run-time state of one chunk of a block.
+struct ChunkState<const W: usize, const M: usize> {
+    y: Y<W, M>,
+    y0: Y<W, M>,
+    alive: [bool; W],
+    setup: [Option<String>; W],
+    acc: [Acc<M>; W],
+    fault: [Option<LaneFault>; W],
+    end: [(f64, u64, u64, Y<W, M>); W],
+    /// Some lane still runs.
+    live: bool,
+    /// Every lane still runs (none masked, no padding).
+    all_alive: bool,
+}
+
+/// The chunks of one block over the whole horizon: `smc_sim`'s continuous loop
+/// (`Run::continuous`) with one time line for all of them. Each RK4 stage is evaluated for
+/// every live chunk before the next stage starts, so the iterations of a stage are independent
+/// and the processor overlaps them (a chunk's stage alone is a chain of dependent square roots
+/// and divisions); per lane, the operations and their order are exactly those of one group
+/// stepped alone.
 #[inline(always)]
-fn group<const W: usize, const M: usize, P: LanePlant<W, M>>(
+fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
     p: &Prepared<'_>,
-    ctl: &Ctl<W, M>,
-    plant: &P,
-    idx: &[usize; W],
-    active: [bool; W],
-) -> [Option<LaneResult>; W] {
+    chunks: &[ChunkSpec<W, M, P>],
+) -> Vec<[Option<LaneResult>; W]> {
     let started = Instant::now();
     let hz = p.horizon;
     let vo = &p.vo;
     let n = M + 1;
     let kappa0 = p.design.law.gains.kappa_hat0;
-    let mut alive = active;
-    let mut setup: [Option<String>; W] = core::array::from_fn(|_| None);
-    for l in 0..W {
-        if active[l] {
-            if let Some(why) = p.setup_fault(idx[l]) {
-                setup[l] = Some(why);
-                alive[l] = false;
+    let mut st: Vec<ChunkState<W, M>> = chunks
+        .iter()
+        .map(|c| {
+            let mut alive = c.active;
+            let mut setup: [Option<String>; W] = core::array::from_fn(|_| None);
+            for l in 0..W {
+                if c.active[l] {
+                    if let Some(why) = p.setup_fault(c.idx[l]) {
+                        setup[l] = Some(why);
+                        alive[l] = false;
+                    }
+                }
             }
-        }
-    }
-    // y0 (a lane that is not run keeps a finite placeholder: the group's first z0 or zeros)
-    let mut y = Y::<W, M> {
-        z1: L::splat(0.0),
-        z2: [L::splat(0.0); M],
-        sg: [L::splat(0.0); M],
-        kp: L::splat(kappa0),
-    };
-    let mut wz = [0.0; 4];
-    wz[M] = kappa0;
-    for l in 0..W {
-        if alive[l] {
-            y.set_lane(l, &p.trajs[idx[l]].z0, &wz);
-        }
-    }
-    let y0 = y;
-    let mut acc: [Acc<M>; W] = core::array::from_fn(|_| Acc::new(hz.reach_eps, &hz.extra_eps));
-    let mut fault: [Option<LaneFault>; W] = core::array::from_fn(|_| None);
-    let mut end: [(f64, u64, u64, Y<W, M>); W] = [(hz.t0, 0, 0, y0); W];
+            // y0 (a lane that is not run keeps a finite placeholder: zeros)
+            let mut y = Y::<W, M> {
+                z1: L::splat(0.0),
+                z2: [L::splat(0.0); M],
+                sg: [L::splat(0.0); M],
+                kp: L::splat(kappa0),
+            };
+            let mut wz = [0.0; 4];
+            wz[M] = kappa0;
+            for l in 0..W {
+                if alive[l] {
+                    y.set_lane(l, &p.trajs[c.idx[l]].z0, &wz);
+                }
+            }
+            ChunkState {
+                y,
+                y0: y,
+                alive,
+                setup,
+                acc: core::array::from_fn(|_| Acc::new(hz.reach_eps, &hz.extra_eps)),
+                fault: core::array::from_fn(|_| None),
+                end: [(hz.t0, 0, 0, y); W],
+                live: alive.iter().any(|&x| x),
+                all_alive: alive.iter().all(|&x| x),
+            }
+        })
+        .collect();
+    let nc = chunks.len();
+    // chunks whose time terms agree share one evaluation per time: class[c] = the first such
+    let class: Vec<usize> = (0..nc)
+        .map(|c| {
+            (0..c)
+                .find(|&d| chunks[d].plant.same_time_terms(&chunks[c].plant))
+                .unwrap_or(c)
+        })
+        .collect();
+    // per chunk: the RK4 stage input, the running sum k1 + 2k2 + 2k3 + k4, k1's finiteness
+    let mut tmp: Vec<Y<W, M>> = st.iter().map(|c| c.y).collect();
+    let mut sum: Vec<Y<W, M>> = tmp.clone();
+    let mut ok1: Vec<crate::lane::Mask<W>> = vec![crate::lane::Mask([0; W]); nc];
     let n_grid = vo.grid_points() as u64;
     let dt_out = hz.dt_out;
     let tol = |t: f64| 1e-9 * dt_out + 8.0 * f64::EPSILON * t.abs().max(1.0);
@@ -490,32 +568,42 @@ fn group<const W: usize, const M: usize, P: LanePlant<W, M>>(
         b * b
     };
     let fast_bound = bound >= 1e-100 && thr.is_finite();
+    let thr_l = L::splat(thr);
     let mut t = vo.options().t0;
     let mut kg: u64 = 0;
     let mut steps: u64 = 0;
     let mut evals: u64 = 0;
-    let any_alive = |a: &[bool; W]| a.iter().any(|&x| x);
+    let any_live = |st: &[ChunkState<W, M>]| st.iter().any(|c| c.live);
     'outer: loop {
-        if !any_alive(&alive) {
+        if !any_live(&st) {
             break;
         }
         if vo.grid_time(kg) <= t + tol(t) {
             evals += 1;
-            let o = ctl.eval(plant, t, &y);
-            for l in 0..W {
-                if !alive[l] {
+            let mut cache: Option<(usize, P::Tt)> = None;
+            for (ci, (c, spec)) in st.iter_mut().zip(chunks).enumerate() {
+                if !c.live {
                     continue;
                 }
-                let u: [f64; M] = core::array::from_fn(|i| o.u[i].0[l]);
-                let s: [f64; M] = core::array::from_fn(|i| o.s[i].0[l]);
-                let (z, w) = y.lane(l);
-                if u.iter().any(|x| !x.is_finite()) {
-                    fault[l] = Some(LaneFault::NonFinite { t });
-                    end[l] = (t, steps, evals, y);
-                    alive[l] = false;
-                    continue;
+                let tt = time_terms(&mut cache, class[ci], &spec.plant, t);
+                let o = spec.ctl.eval(&spec.plant, &tt, &c.y);
+                for l in 0..W {
+                    if !c.alive[l] {
+                        continue;
+                    }
+                    let u: [f64; M] = core::array::from_fn(|i| o.u[i].0[l]);
+                    let s: [f64; M] = core::array::from_fn(|i| o.s[i].0[l]);
+                    let (z, w) = c.y.lane(l);
+                    if u.iter().any(|x| !x.is_finite()) {
+                        c.fault[l] = Some(LaneFault::NonFinite { t });
+                        c.end[l] = (t, steps, evals, c.y);
+                        c.alive[l] = false;
+                        c.all_alive = false;
+                        continue;
+                    }
+                    c.acc[l].push(t, &z[..n], &u, &s, w[M]);
                 }
-                acc[l].push(t, &z[..n], &u, &s, w[M]);
+                c.live = c.alive.iter().any(|&x| x);
             }
             kg += 1;
             if kg >= n_grid {
@@ -526,94 +614,178 @@ fn group<const W: usize, const M: usize, P: LanePlant<W, M>>(
         let tl = tol(t);
         while target - t > tl {
             let t_prev = t;
-            let y_prev = y;
             let tn = if t >= target {
                 t
             } else {
                 let (hh, t_new) = clip_step(t, hz.h, target);
-                let (v, ok) = ctl.rk4(plant, t, hh, t_new, &y);
-                y = v;
-                for l in 0..W {
-                    if alive[l] && !ok.get(l) {
-                        fault[l] = Some(LaneFault::NonFinite { t: t_prev });
-                        end[l] = (t_prev, steps, evals, y_prev);
-                        alive[l] = false;
+                let half = 0.5 * hh;
+                // classical RK4 (`smc_integrate::Rk4::step`), stage by stage over the chunks:
+                // k_s = f(t_s, y + a_s k_(s−1)); sum = ((k1 + 2 k2) + 2 k3) + k4, the
+                // association of `y + h/6 (k1 + 2 k2 + 2 k3 + k4)`; 1·k4 = k4 exactly
+                let stage_t = [t, t + half, t + half, t_new];
+                let next_a = [half, half, hh];
+                let sum_w = [0.0, 2.0, 2.0, 1.0];
+                for s in 0..4 {
+                    let ts = stage_t[s];
+                    let mut cache: Option<(usize, P::Tt)> = None;
+                    for (ci, (c, spec)) in st.iter().zip(chunks).enumerate() {
+                        if !c.live {
+                            continue;
+                        }
+                        let tt = time_terms(&mut cache, class[ci], &spec.plant, ts);
+                        let input = if s == 0 { c.y } else { tmp[ci] };
+                        let k = spec.ctl.rhs(&spec.plant, &tt, &input);
+                        if s == 0 {
+                            ok1[ci] = k.finite();
+                            sum[ci] = k;
+                        } else {
+                            sum[ci] = sum[ci].axpy(sum_w[s], &k);
+                        }
+                        if s < 3 {
+                            tmp[ci] = c.y.axpy(next_a[s], &k);
+                        }
                     }
+                }
+                for (ci, c) in st.iter_mut().enumerate() {
+                    if !c.live {
+                        continue;
+                    }
+                    let y_prev = c.y;
+                    let v = y_prev.axpy(hh / 6.0, &sum[ci]);
+                    let ok = ok1[ci].and(v.finite());
+                    c.y = v;
+                    if ok.all() {
+                        // every lane finite (the common case): nothing to mask
+                        tmp[ci] = y_prev;
+                        continue;
+                    }
+                    for l in 0..W {
+                        if c.alive[l] && !ok.get(l) {
+                            c.fault[l] = Some(LaneFault::NonFinite { t: t_prev });
+                            c.end[l] = (t_prev, steps, evals, y_prev);
+                            c.alive[l] = false;
+                            c.all_alive = false;
+                        }
+                    }
+                    // kept for the underflow check below
+                    tmp[ci] = y_prev;
                 }
                 t_new
             };
             steps += 1;
             if tn.is_nan() || tn <= t_prev {
-                for l in 0..W {
-                    if alive[l] {
-                        fault[l] = Some(LaneFault::StepUnderflow { t });
-                        end[l] = (t, steps, evals, y_prev);
-                        alive[l] = false;
+                for (ci, c) in st.iter_mut().enumerate() {
+                    if !c.live {
+                        continue;
                     }
+                    // the state before this (non-advancing) step
+                    let y_prev = if t >= target { c.y } else { tmp[ci] };
+                    for l in 0..W {
+                        if c.alive[l] {
+                            c.fault[l] = Some(LaneFault::StepUnderflow { t });
+                            c.end[l] = (t, steps, evals, y_prev);
+                            c.alive[l] = false;
+                        }
+                    }
+                    c.live = false;
                 }
                 break 'outer;
             }
             t = if target - tn <= tl { target } else { tn };
-            ctl.project(&mut y);
-            // ‖z‖ > bound: a sum of squares clearly below bound² needs no max-scaled norm
-            let mut ss = y.z1 * y.z1;
-            for j in 0..M {
-                ss = ss + y.z2[j] * y.z2[j];
-            }
-            for l in 0..W {
-                if !alive[l] {
-                    // masked: back to its finite initial state, so nothing non-finite runs
-                    let (z, w) = y0.lane(l);
-                    y.set_lane(l, &z, &w);
+            for (c, spec) in st.iter_mut().zip(chunks) {
+                if !c.live {
                     continue;
                 }
-                let v = ss.0[l];
-                if !(fast_bound && v.is_finite() && v <= thr) {
-                    let (z, _) = y.lane(l);
-                    let zn = smc_core::norm(&z[..n]);
-                    if zn > bound {
-                        fault[l] = Some(LaneFault::Diverged { t, norm: zn });
-                        end[l] = (t, steps, evals, y);
-                        alive[l] = false;
-                        let (z0, w0) = y0.lane(l);
-                        y.set_lane(l, &z0, &w0);
+                spec.ctl.project(&mut c.y);
+                // ‖z‖ > bound: a sum of squares clearly below bound² needs no max-scaled norm
+                let mut ss = c.y.z1 * c.y.z1;
+                for j in 0..M {
+                    ss = ss + c.y.z2[j] * c.y.z2[j];
+                }
+                if c.all_alive && fast_bound && ss.finite().and(ss.le(thr_l)).all() {
+                    // every lane runs and is clearly inside the bound (the common case)
+                    continue;
+                }
+                for l in 0..W {
+                    if !c.alive[l] {
+                        // masked: back to its finite initial state, so nothing non-finite runs
+                        let (z, w) = c.y0.lane(l);
+                        c.y.set_lane(l, &z, &w);
+                        continue;
+                    }
+                    let v = ss.0[l];
+                    if !(fast_bound && v.is_finite() && v <= thr) {
+                        let (z, _) = c.y.lane(l);
+                        let zn = smc_core::norm(&z[..n]);
+                        if zn > bound {
+                            c.fault[l] = Some(LaneFault::Diverged { t, norm: zn });
+                            c.end[l] = (t, steps, evals, c.y);
+                            c.alive[l] = false;
+                            let (z0, w0) = c.y0.lane(l);
+                            c.y.set_lane(l, &z0, &w0);
+                        }
                     }
                 }
+                c.live = c.alive.iter().any(|&x| x);
+                c.all_alive = c.alive.iter().all(|&x| x);
             }
-            if !any_alive(&alive) {
+            if !any_live(&st) {
                 break 'outer;
             }
         }
         t = target;
     }
-    let wall = started.elapsed().as_secs_f64() / W as f64;
-    core::array::from_fn(|l| {
-        if !active[l] {
-            return None;
-        }
-        if let Some(why) = setup[l].take() {
-            return Some(setup_result(p, idx[l], why));
-        }
-        let (status, (t_end, st, ev, yl)) = match fault[l].take() {
-            Some(f) => (LaneStatus::Failed(f), end[l]),
-            None => (LaneStatus::Completed, (t, steps, evals, y)),
-        };
-        let c = RunCounters {
-            rhs_evals: 4 * st,
-            controller_evals: ev,
-            accepted_steps: st,
-            rejected_steps: 0,
-            wall_seconds: wall,
-        };
-        let (metrics, extra_convergence) = acc[l].finish(hz.reach_eps, c);
-        let (z, w) = yl.lane(l);
-        Some(LaneResult {
-            status,
-            metrics,
-            extra_convergence,
-            t_reached: t_end,
-            final_z: z[..n].to_vec(),
-            final_w: w[..M + 1].to_vec(),
+    let wall = started.elapsed().as_secs_f64() / (W * nc.max(1)) as f64;
+    st.iter_mut()
+        .zip(chunks)
+        .map(|(c, spec)| {
+            core::array::from_fn(|l| {
+                if !spec.active[l] {
+                    return None;
+                }
+                if let Some(why) = c.setup[l].take() {
+                    return Some(setup_result(p, spec.idx[l], why));
+                }
+                let (status, (t_end, stp, ev, yl)) = match c.fault[l].take() {
+                    Some(f) => (LaneStatus::Failed(f), c.end[l]),
+                    None => (LaneStatus::Completed, (t, steps, evals, c.y)),
+                };
+                let cn = RunCounters {
+                    rhs_evals: 4 * stp,
+                    controller_evals: ev,
+                    accepted_steps: stp,
+                    rejected_steps: 0,
+                    wall_seconds: wall,
+                };
+                let (metrics, extra_convergence) = c.acc[l].finish(hz.reach_eps, cn);
+                let (z, w) = yl.lane(l);
+                Some(LaneResult {
+                    status,
+                    metrics,
+                    extra_convergence,
+                    t_reached: t_end,
+                    final_z: z[..n].to_vec(),
+                    final_w: w[..M + 1].to_vec(),
+                })
+            })
         })
-    })
+        .collect()
+}
+
+/// The time terms of `plant` at `t`, reused from `cache` when it holds those of the same class.
+#[inline(always)]
+fn time_terms<const W: usize, const M: usize, P: LanePlant<W, M>>(
+    cache: &mut Option<(usize, P::Tt)>,
+    class: usize,
+    plant: &P,
+    t: f64,
+) -> P::Tt {
+    match *cache {
+        Some((c, v)) if c == class => v,
+        _ => {
+            let v = plant.time_terms(t);
+            *cache = Some((class, v));
+            v
+        }
+    }
 }

@@ -121,14 +121,21 @@ impl<const W: usize, const M: usize> Y<W, M> {
 /// What a plant contributes to a lane group: its nominal drift (the controller's model) and the
 /// truth plant's drift and uncertainty.
 pub(crate) trait LanePlant<const W: usize, const M: usize> {
+    /// What the plant evaluates of t alone (`sin 2t`, `cos ωt`, ...): computed once per time
+    /// for every chunk whose [`LanePlant::same_time_terms`] says they agree.
+    type Tt: Copy;
+    /// The time terms at `t`, with the scalar path's operations.
+    fn time_terms(&self, t: f64) -> Self::Tt;
+    /// `self` and `o` give the same time terms at every t (same parameters, bit for bit).
+    fn same_time_terms(&self, o: &Self) -> bool;
     /// `a(t, z) = A* z + B* f(t, z)` of the nominal model (`RegularFormModel::drift`).
-    fn nominal_drift(&self, t: f64, z1: L<W>, z2: &[L<W>; M]) -> (L<W>, [L<W>; M]);
+    fn nominal_drift(&self, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; M]) -> (L<W>, [L<W>; M]);
     /// The truth plant's drift; `nominal` is the nominal drift at the same (t, z) (reused
     /// when the truth parameters equal the nominal ones in every lane: same inputs, same
     /// operations, same bits).
     fn truth_drift(
         &self,
-        t: f64,
+        tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; M],
         nominal: (L<W>, [L<W>; M]),
@@ -136,7 +143,14 @@ pub(crate) trait LanePlant<const W: usize, const M: usize> {
     /// `d(t, z, u, s)`; `ns = ‖s‖` as the law computed it (the disturbance's `‖s‖` is the
     /// same number: `smc_plant::disturbance::surface_norm_pow` and the law's `fast_norm` take
     /// the square root of the same sum of squares, or the same max-scaled `smc_core::norm`).
-    fn disturbance(&self, t: f64, z1: L<W>, z2: &[L<W>; M], u: &[L<W>; M], ns: L<W>) -> [L<W>; M];
+    fn disturbance(
+        &self,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; M],
+        u: &[L<W>; M],
+        ns: L<W>,
+    ) -> [L<W>; M];
 }
 
 /// The controller of eq. (26) over the paper's surface and law, per lane group.
@@ -179,9 +193,9 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
     /// `SlidingModeController::compute_into` with `NonlinearSurface::value_and_rate_body`
     /// (n − m = 1) and `PaperAsta::eval`.
     #[inline(always)]
-    pub fn eval<P: LanePlant<W, M>>(&self, p: &P, t: f64, y: &Y<W, M>) -> CtlOut<W, M> {
+    pub fn eval<P: LanePlant<W, M>>(&self, p: &P, tt: &P::Tt, y: &Y<W, M>) -> CtlOut<W, M> {
         let (z1, z2) = (y.z1, &y.z2);
-        let drift = p.nominal_drift(t, z1, z2);
+        let drift = p.nominal_drift(tt, z1, z2);
         let (a1, a2) = (drift.0, &drift.1);
         let zero = L::splat(0.0);
         let one = L::splat(1.0);
@@ -328,10 +342,10 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
     /// The closed-loop right-hand side (`ClosedLoop::rhs`: controller, then
     /// `UncertainPlant::rhs` with `B* = [0; I]`).
     #[inline(always)]
-    pub fn rhs<P: LanePlant<W, M>>(&self, p: &P, t: f64, y: &Y<W, M>) -> Y<W, M> {
-        let o = self.eval(p, t, y);
-        let (dz1, mut dz2) = p.truth_drift(t, y.z1, &y.z2, o.drift);
-        let d = p.disturbance(t, y.z1, &y.z2, &o.u, o.ns);
+    pub fn rhs<P: LanePlant<W, M>>(&self, p: &P, tt: &P::Tt, y: &Y<W, M>) -> Y<W, M> {
+        let o = self.eval(p, tt, y);
+        let (dz1, mut dz2) = p.truth_drift(tt, y.z1, &y.z2, o.drift);
+        let d = p.disturbance(tt, y.z1, &y.z2, &o.u, o.ns);
         for j in 0..M {
             dz2[j] = dz2[j] + (o.u[j] + d[j]);
         }
@@ -341,39 +355,6 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
             sg: o.dsg,
             kp: o.dkp,
         }
-    }
-
-    /// One classical RK4 step of length `h` from `t` to `t_new` (`smc_integrate::Rk4::step`);
-    /// returns the new state and the lanes whose `k1` and new state are finite (a lane where
-    /// either is not is where the scalar stepper returns its `NonFinite` error).
-    #[inline(always)]
-    pub fn rk4<P: LanePlant<W, M>>(
-        &self,
-        p: &P,
-        t: f64,
-        h: f64,
-        t_new: f64,
-        y: &Y<W, M>,
-    ) -> (Y<W, M>, Mask<W>) {
-        let half = 0.5 * h;
-        let k1 = self.rhs(p, t, y);
-        let ok1 = k1.finite();
-        let k2 = self.rhs(p, t + half, &y.axpy(half, &k1));
-        let k3 = self.rhs(p, t + half, &y.axpy(half, &k2));
-        let k4 = self.rhs(p, t_new, &y.axpy(h, &k3));
-        let w = L::splat(h / 6.0);
-        let two = L::splat(2.0);
-        let comb =
-            |y: L<W>, a: L<W>, b: L<W>, c: L<W>, d: L<W>| y + w * (a + two * b + two * c + d);
-        let mut v = *y;
-        v.z1 = comb(y.z1, k1.z1, k2.z1, k3.z1, k4.z1);
-        v.kp = comb(y.kp, k1.kp, k2.kp, k3.kp, k4.kp);
-        for j in 0..M {
-            v.z2[j] = comb(y.z2[j], k1.z2[j], k2.z2[j], k3.z2[j], k4.z2[j]);
-            v.sg[j] = comb(y.sg[j], k1.sg[j], k2.sg[j], k3.sg[j], k4.sg[j]);
-        }
-        let ok = ok1.and(v.finite());
-        (v, ok)
     }
 }
 
@@ -424,15 +405,43 @@ fn lorenz_drift<const W: usize>(a: L<W>, b: L<W>, c: L<W>, z: [L<W>; 3]) -> (L<W
 }
 
 impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
+    /// `(sin 2t', t'/6)` of φ with t' = k t (zeros without uncertainty).
+    type Tt = (L<W>, L<W>);
     #[inline(always)]
-    fn nominal_drift(&self, _t: f64, z1: L<W>, z2: &[L<W>; 2]) -> (L<W>, [L<W>; 2]) {
+    fn time_terms(&self, t: f64) -> (L<W>, L<W>) {
+        if self.unc.is_none() {
+            return (L::splat(0.0), L::splat(0.0));
+        }
+        match self.ts {
+            TimeScale::Uniform(kt) => {
+                let tt = kt * t;
+                (L::splat((2.0 * tt).sin()), L::splat(tt / 6.0))
+            }
+            TimeScale::PerLane(kt) => {
+                let tt = kt * L::splat(t);
+                (lane_sin(L::splat(2.0) * tt, self.poly), tt / L::splat(6.0))
+            }
+        }
+    }
+    fn same_time_terms(&self, o: &Self) -> bool {
+        match (&self.unc, &o.unc) {
+            (None, None) => true,
+            (Some(_), Some(_)) => match (self.ts, o.ts) {
+                (TimeScale::Uniform(a), TimeScale::Uniform(b)) => a.to_bits() == b.to_bits(),
+                _ => false,
+            },
+            _ => false,
+        }
+    }
+    #[inline(always)]
+    fn nominal_drift(&self, _tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 2]) -> (L<W>, [L<W>; 2]) {
         let [a, b, c] = self.nom.map(L::splat);
         lorenz_drift(a, b, c, [z1, z2[0], z2[1]])
     }
     #[inline(always)]
     fn truth_drift(
         &self,
-        _t: f64,
+        _tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 2],
         nominal: (L<W>, [L<W>; 2]),
@@ -444,7 +453,14 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
         }
     }
     #[inline(always)]
-    fn disturbance(&self, t: f64, z1: L<W>, z2: &[L<W>; 2], u: &[L<W>; 2], ns: L<W>) -> [L<W>; 2] {
+    fn disturbance(
+        &self,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; 2],
+        u: &[L<W>; 2],
+        ns: L<W>,
+    ) -> [L<W>; 2] {
         let zero = L::splat(0.0);
         let Some((p, scale, g)) = &self.unc else {
             return [zero; 2];
@@ -463,16 +479,7 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
             ns.eq(zero).select(zero, v)
         };
         // phi(t', z) with t' = k t
-        let (s2t, t6) = match self.ts {
-            TimeScale::Uniform(kt) => {
-                let tt = kt * t;
-                (L::splat((2.0 * tt).sin()), L::splat(tt / 6.0))
-            }
-            TimeScale::PerLane(kt) => {
-                let tt = kt * L::splat(t);
-                (lane_sin(L::splat(2.0) * tt, self.poly), tt / L::splat(6.0))
-            }
-        };
+        let (s2t, t6) = *tt;
         let (x1, x2, x3) = (z1, z2[0], z2[1]);
         let half = L::splat(0.5) * x1 * x1;
         let phi0 = half + s2t * x1 + L::splat(0.2) * x2 + x3 + t6 + s2t * s2t;
@@ -539,16 +546,59 @@ fn duffing_drift<const W: usize>(
 }
 
 impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
+    /// `(l cos ωt` of the nominal model, `cos ωt` of the truth plant, `cos(ν k t)` of d).
+    type Tt = (L<W>, L<W>, L<W>);
     #[inline(always)]
-    fn nominal_drift(&self, t: f64, z1: L<W>, z2: &[L<W>; 1]) -> (L<W>, [L<W>; 1]) {
-        let [c1, c2, l, om] = self.nom;
+    fn time_terms(&self, t: f64) -> Self::Tt {
+        let zero = L::splat(0.0);
+        let [_, _, l, om] = self.nom;
         let lcos = L::splat(l * (om * t).cos());
-        duffing_drift(L::splat(c1), L::splat(c2), lcos, z1, z2[0])
+        let tcos = if self.same_model {
+            zero
+        } else if self.omega_uniform {
+            L::splat((self.tru[3].0[0] * t).cos())
+        } else {
+            lane_cos(self.tru[3] * L::splat(t), self.poly)
+        };
+        let dcos = match &self.unc {
+            None => zero,
+            Some((_, nu, ..)) => match self.ts {
+                TimeScale::Uniform(k) => L::splat((nu * (k * t)).cos()),
+                TimeScale::PerLane(k) => lane_cos(L::splat(*nu) * (k * L::splat(t)), self.poly),
+            },
+        };
+        (lcos, tcos, dcos)
+    }
+    fn same_time_terms(&self, o: &Self) -> bool {
+        let truth = self.same_model == o.same_model
+            && (self.same_model
+                || (self.omega_uniform
+                    && o.omega_uniform
+                    && self.tru[3].0[0].to_bits() == o.tru[3].0[0].to_bits()));
+        let dist = match (&self.unc, &o.unc) {
+            (None, None) => true,
+            (Some(a), Some(b)) => {
+                a.1.to_bits() == b.1.to_bits()
+                    && match (self.ts, o.ts) {
+                        (TimeScale::Uniform(x), TimeScale::Uniform(y)) => {
+                            x.to_bits() == y.to_bits()
+                        }
+                        _ => false,
+                    }
+            }
+            _ => false,
+        };
+        truth && dist
+    }
+    #[inline(always)]
+    fn nominal_drift(&self, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 1]) -> (L<W>, [L<W>; 1]) {
+        let [c1, c2, _, _] = self.nom;
+        duffing_drift(L::splat(c1), L::splat(c2), tt.0, z1, z2[0])
     }
     #[inline(always)]
     fn truth_drift(
         &self,
-        t: f64,
+        tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 1],
         nominal: (L<W>, [L<W>; 1]),
@@ -556,23 +606,22 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         if self.same_model {
             return nominal;
         }
-        let [c1, c2, l, om] = self.tru;
-        let cos = if self.omega_uniform {
-            L::splat((om.0[0] * t).cos())
-        } else {
-            lane_cos(om * L::splat(t), self.poly)
-        };
-        duffing_drift(c1, c2, l * cos, z1, z2[0])
+        let [c1, c2, l, _] = self.tru;
+        duffing_drift(c1, c2, l * tt.1, z1, z2[0])
     }
     #[inline(always)]
-    fn disturbance(&self, t: f64, z1: L<W>, z2: &[L<W>; 1], u: &[L<W>; 1], _ns: L<W>) -> [L<W>; 1] {
-        let Some((amp, nu, ks, kp, g)) = &self.unc else {
+    fn disturbance(
+        &self,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; 1],
+        u: &[L<W>; 1],
+        _ns: L<W>,
+    ) -> [L<W>; 1] {
+        let Some((amp, _, ks, kp, g)) = &self.unc else {
             return [L::splat(0.0)];
         };
-        let cos = match self.ts {
-            TimeScale::Uniform(k) => L::splat((nu * (k * t)).cos()),
-            TimeScale::PerLane(k) => lane_cos(L::splat(*nu) * (k * L::splat(t)), self.poly),
-        };
+        let cos = tt.2;
         [*amp * cos + *ks * lane_sin(z1, self.poly) + *kp * z1 * z2[0] + *g * u[0]]
     }
 }

@@ -7,7 +7,10 @@
 //! vector instruction over the group. W is picked at run time from the host's vector unit
 //! (`pulp`'s safe dispatch: AVX2 → groups of 8 f64 (two 256-bit registers per value), SSE2 or
 //! NEON → 4; see [`lane_width`]), so the binary runs on any x86-64 and on aarch64 without
-//! `target-cpu=native`.
+//! `target-cpu=native`. Groups run in blocks of 128 trajectories with one time line: each RK4
+//! stage is evaluated for every group of the block before the next stage starts, and the
+//! plant's terms in t alone (`sin 2t`, `cos ωt`) once per time for the groups that agree on
+//! them; per lane the operations are those of a group stepped alone.
 //!
 //! # The same numbers as the scalar path
 //! Each lane performs the scalar path's operations in the scalar path's order

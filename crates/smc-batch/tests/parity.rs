@@ -485,3 +485,45 @@ fn polynomial_sin_cos_move_the_metrics_no_more_than_an_ulp_of_z0() {
     // the polynomial does change bits somewhere (else this test would test nothing)
     assert!(changed);
 }
+
+/// Chunks of one block share their time terms (`sin 2t`, `cos ωt`, `cos νkt`) only where they
+/// agree: time scales and truth frequencies uniform within each chunk of the default width but
+/// different between chunks (A, B, A, none) — every lane still equals its scalar run, and a
+/// run in groups of 2 (other chunks, other sharing) gives the same bits.
+#[test]
+fn chunks_share_time_terms_only_where_they_agree() {
+    let w = smc_batch::lane_width();
+    let mut g = Lcg(29);
+    let ks = [Some(1.25), Some(0.75), Some(1.25), None];
+    let mut lz = Vec::new();
+    let mut du = Vec::new();
+    for (c, k) in ks.iter().enumerate() {
+        let omega = duffing::DuffingParams::default().omega * [1.0, 1.1, 1.0, 1.1][c];
+        for _ in 0..w {
+            let mut t = lorenz_traj(&mut g, false);
+            t.time_scale = *k;
+            lz.push(t);
+            let mut t = duffing_traj(&mut g, false);
+            t.time_scale = *k;
+            if let PlantParams::Duffing(ref mut p) = t.truth {
+                p[3] = omega;
+            }
+            du.push(t);
+        }
+    }
+    for (d, trajs, tf) in [
+        (lorenz_design(AdaptationSafeguards::default()), &lz, 0.3),
+        (duffing_design(), &du, 0.4),
+    ] {
+        let hz = horizon(tf, 1e6);
+        let lanes = smc_batch::run(&d, trajs, &hz).unwrap();
+        for (i, (l, tr)) in lanes.iter().zip(trajs.iter()).enumerate() {
+            assert_same(l, &scalar(&d, tr, &hz), &format!("trajectory {i}"));
+        }
+        let two = smc_batch::run_with_width(&d, trajs, &hz, Some(2)).unwrap();
+        assert_eq!(
+            two.iter().map(|r| no_wall(&r.metrics)).collect::<Vec<_>>(),
+            lanes.iter().map(|r| no_wall(&r.metrics)).collect::<Vec<_>>()
+        );
+    }
+}
