@@ -11,7 +11,9 @@
 //! * `lane_engine_w{4,8}` and `lane_engine_auto`: `smc_batch::run` over the batch (groups of
 //!   4, 8 or the host's width; setup, output-grid metrics and fault checks included);
 //! * `lane_engine_auto_poly`: the same with `LaneMath::Polynomial` (the uncertainty's per-lane
-//!   `cos z1` in the vector registers instead of one libm call per lane; not the scalar bits).
+//!   `cos z1` in the vector registers instead of one libm call per lane; not the scalar bits);
+//! * `lane_engine_auto_2threads`, `lane_engine_auto_poly_2threads`: the batch in two halves on
+//!   two threads (for the comparison with the Python tools given the same two cores).
 //!
 //! Criterion's "thrpt" is trajectory-steps per second; ns per trajectory-step = 1e9 / thrpt.
 //!
@@ -152,6 +154,23 @@ fn lanes(c: &mut Criterion) {
     ] {
         g.bench_function(name, |b| {
             b.iter(|| black_box(smc::batch::run_with(&d, &trajs, &hz, w, math).unwrap()))
+        });
+    }
+    // the machine's two cores: the batch in two halves on two threads (whole blocks each, so
+    // the same bits as one thread)
+    for (name, math) in [
+        ("lane_engine_auto_2threads", LaneMath::Libm),
+        ("lane_engine_auto_poly_2threads", LaneMath::Polynomial),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let (lo, hi) = trajs.split_at(N / 2);
+                std::thread::scope(|s| {
+                    let a = s.spawn(|| smc::batch::run_with(&d, lo, &hz, None, math).unwrap());
+                    let b = smc::batch::run_with(&d, hi, &hz, None, math).unwrap();
+                    black_box((a.join().unwrap(), b))
+                })
+            })
         });
     }
     g.finish();

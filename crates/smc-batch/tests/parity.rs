@@ -523,7 +523,10 @@ fn chunks_share_time_terms_only_where_they_agree() {
         let two = smc_batch::run_with_width(&d, trajs, &hz, Some(2)).unwrap();
         assert_eq!(
             two.iter().map(|r| no_wall(&r.metrics)).collect::<Vec<_>>(),
-            lanes.iter().map(|r| no_wall(&r.metrics)).collect::<Vec<_>>()
+            lanes
+                .iter()
+                .map(|r| no_wall(&r.metrics))
+                .collect::<Vec<_>>()
         );
     }
 }
