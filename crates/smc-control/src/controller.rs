@@ -1160,3 +1160,22 @@ where
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Path;
+
+    /// The dispatch of `compute`: the implicit discretisation takes precedence (it does the
+    /// per-evaluation `B*(t, z)` update itself), then a state-dependent `B*` (never the
+    /// `(QB*)⁻¹ = I` shortcut), then the two constant bodies.
+    #[test]
+    fn path_is_chosen_by_discretisation_then_gain_then_identity() {
+        for id in [false, true] {
+            assert_eq!(Path::new(id, false, true), Path::Implicit);
+            assert_eq!(Path::new(id, true, true), Path::Implicit);
+            assert_eq!(Path::new(id, true, false), Path::Varying);
+        }
+        assert_eq!(Path::new(true, false, false), Path::ConstantIdentity);
+        assert_eq!(Path::new(false, false, false), Path::Constant);
+    }
+}
