@@ -530,3 +530,41 @@ fn chunks_share_time_terms_only_where_they_agree() {
         );
     }
 }
+
+/// A step too small to move time (t0 = 1e13, where h = 1e-4 is below half an ulp of t, and the
+/// output interval 1 is far above the grid tolerance): every lane of every group stops with
+/// `StepUnderflow` at t0, as the scalar path stops, with the state before the step.
+#[test]
+fn a_step_that_does_not_advance_time_stops_every_lane() {
+    let mut g = Lcg(41);
+    let trajs: Vec<Trajectory> = (0..19).map(|_| lorenz_traj(&mut g, false)).collect();
+    let d = lorenz_design(AdaptationSafeguards::default());
+    let t0 = 1e13;
+    let hz = Horizon {
+        t0,
+        t_final: t0 + 4.0,
+        dt_out: 1.0,
+        ..horizon(1.0, 1e6)
+    };
+    let res = smc_batch::run(&d, &trajs, &hz).unwrap();
+    for (i, (r, tr)) in res.iter().zip(&trajs).enumerate() {
+        assert_eq!(
+            r.status,
+            LaneStatus::Failed(LaneFault::StepUnderflow { t: t0 }),
+            "lane {i}"
+        );
+        assert_eq!(r.t_reached, t0, "lane {i}");
+        let o = scalar(&d, tr, &hz);
+        assert!(
+            matches!(
+                o.stop,
+                StopReason::Fault(smc_sim::Fault::StepUnderflow { .. })
+            ),
+            "lane {i}: scalar {:?}",
+            o.stop
+        );
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&r.final_z), bits(&o.final_z), "lane {i}");
+        assert_eq!(bits(&r.final_z), bits(&tr.z0), "lane {i}");
+    }
+}
