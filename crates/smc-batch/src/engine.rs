@@ -492,10 +492,9 @@ struct ChunkState<const W: usize, const M: usize> {
 
 /// The chunks of one block over the whole horizon: `smc_sim`'s continuous loop
 /// (`Run::continuous`) with one time line for all of them. Each RK4 stage is evaluated for
-/// every live chunk before the next stage starts, so the iterations of a stage are independent
-/// and the processor overlaps them (a chunk's stage alone is a chain of dependent square roots
-/// and divisions); per lane, the operations and their order are exactly those of one group
-/// stepped alone.
+/// every live chunk before the next stage starts (the iterations of a stage are independent,
+/// which the processor may overlap; the time terms are shared between them); per lane, the
+/// operations and their order are exactly those of one group stepped alone.
 #[inline(always)]
 fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
     p: &Prepared<'_>,

@@ -223,7 +223,7 @@ pub struct LaneResult {
     /// How it ended.
     pub status: LaneStatus,
     /// The metrics of its output-grid samples (as `smc_sim::Metrics::from_record`;
-    /// `wall_seconds` is the lane group's wall time divided by its width).
+    /// `wall_seconds` is the wall time of its block divided by the block's lanes).
     pub metrics: Metrics,
     /// The "stays below" time of ‖z‖ for each of [`Horizon::extra_eps`].
     pub extra_convergence: Vec<Option<f64>>,
