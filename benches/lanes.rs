@@ -23,76 +23,26 @@ mod common;
 
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use smc::batch::{
-    Design, Horizon, LaneMath, LawParams, PlantParams, SurfaceParams, Trajectory, Uncertainty,
-};
-use smc::control::{AdaptationSafeguards, PaperAstaGains};
+use smc::batch::LaneMath;
+use smc::control::PaperAstaGains;
 use smc::integrate::Rk4;
 use smc::plant::systems::lorenz;
 use smc::sim::{simulate, SimOptions};
-use smc::surface::JacobianForm;
 use std::hint::black_box;
 use std::time::Duration;
 
-const N: usize = 1024;
+const N: usize = LANES_N;
 const STEPS: usize = 300;
-const H: f64 = 1e-4;
+const H: f64 = LANES_H;
 
 fn initial_states() -> Vec<[f64; 3]> {
-    let mut g = Lcg(2026);
-    (0..N)
-        .map(|_| [5.0 * g.next(), 5.0 * g.next(), 5.0 * g.next()])
-        .collect()
-}
-
-fn design() -> Design {
-    Design {
-        nominal: PlantParams::lorenz(&lorenz::LorenzParams::default()),
-        surface: SurfaceParams {
-            upsilon: vec![1.05, -0.25],
-            lambda: vec![0.1, 1.0],
-            gamma: vec![0.02, 0.2],
-            alpha: 0.75,
-            epsilon: smc::surface::DEFAULT_EPSILON,
-            jacobian: JacobianForm::Exact,
-        },
-        law: LawParams {
-            gains: PaperAstaGains::LORENZ,
-            safeguards: AdaptationSafeguards::default(),
-            qb_norm: 1.0,
-            qb_inverse: None,
-        },
-    }
-}
-
-fn trajectories(z0: &[[f64; 3]]) -> Vec<Trajectory> {
-    z0.iter()
-        .map(|z| Trajectory {
-            z0: z.to_vec(),
-            z1_initial_norm: z[0].abs(),
-            truth: PlantParams::lorenz(&lorenz::LorenzParams::default()),
-            uncertainty: Uncertainty::Lorenz(lorenz::LorenzUncertaintyParams::default()),
-            time_scale: None,
-        })
-        .collect()
-}
-
-fn horizon() -> Horizon {
-    Horizon {
-        t0: 0.0,
-        t_final: STEPS as f64 * H,
-        dt_out: 10.0 * H,
-        h: H,
-        divergence_bound: 1e6,
-        reach_eps: 1e-2,
-        extra_eps: vec![1e-2],
-    }
+    lanes_initial_states()
 }
 
 fn lanes(c: &mut Criterion) {
     let z0 = initial_states();
-    let trajs = trajectories(&z0);
-    let (d, hz) = (design(), horizon());
+    let trajs = lanes_trajectories(&z0);
+    let (d, hz) = (lanes_design(), lanes_horizon(STEPS));
     eprintln!(
         "[lanes] host group width {} ({} trajectories x {} steps per iteration)",
         smc::batch::lane_width(),

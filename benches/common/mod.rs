@@ -497,3 +497,66 @@ fn rk4_baseline_step_with(t: f64, y: &mut [f64; 6], h: f64, law: BaselineLaw) {
         y[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
 }
+
+/// Trajectories of the lanes benchmarks (`benches/lanes.rs`, the `lanes_*` kernels of
+/// `benches/icount.rs`).
+pub const LANES_N: usize = 1024;
+/// RK4 step of the lanes benchmarks.
+pub const LANES_H: f64 = 1e-4;
+
+/// The lanes benchmarks' initial states: `LANES_N` random points of [−5, 5)³.
+pub fn lanes_initial_states() -> Vec<[f64; 3]> {
+    let mut g = Lcg(2026);
+    (0..LANES_N)
+        .map(|_| [5.0 * g.next(), 5.0 * g.next(), 5.0 * g.next()])
+        .collect()
+}
+
+/// The paper's Lorenz design for `smc::batch` (Section IV-B, eq. 9, 26–28, 41–42).
+pub fn lanes_design() -> smc::batch::Design {
+    use smc::batch::{Design, LawParams, PlantParams, SurfaceParams};
+    Design {
+        nominal: PlantParams::lorenz(&lorenz::LorenzParams::default()),
+        surface: SurfaceParams {
+            upsilon: vec![1.05, -0.25],
+            lambda: vec![0.1, 1.0],
+            gamma: vec![0.02, 0.2],
+            alpha: 0.75,
+            epsilon: smc::surface::DEFAULT_EPSILON,
+            jacobian: smc::surface::JacobianForm::Exact,
+        },
+        law: LawParams {
+            gains: smc::control::PaperAstaGains::LORENZ,
+            safeguards: smc::control::AdaptationSafeguards::default(),
+            qb_norm: 1.0,
+            qb_inverse: None,
+        },
+    }
+}
+
+/// One trajectory per initial state, each with its own ‖z1(0)‖ and the paper's uncertainty.
+pub fn lanes_trajectories(z0: &[[f64; 3]]) -> Vec<smc::batch::Trajectory> {
+    use smc::batch::{PlantParams, Trajectory, Uncertainty};
+    z0.iter()
+        .map(|z| Trajectory {
+            z0: z.to_vec(),
+            z1_initial_norm: z[0].abs(),
+            truth: PlantParams::lorenz(&lorenz::LorenzParams::default()),
+            uncertainty: Uncertainty::Lorenz(lorenz::LorenzUncertaintyParams::default()),
+            time_scale: None,
+        })
+        .collect()
+}
+
+/// `steps` RK4 steps of `LANES_H`, metrics at every 10th step.
+pub fn lanes_horizon(steps: usize) -> smc::batch::Horizon {
+    smc::batch::Horizon {
+        t0: 0.0,
+        t_final: steps as f64 * LANES_H,
+        dt_out: 10.0 * LANES_H,
+        h: LANES_H,
+        divergence_bound: 1e6,
+        reach_eps: 1e-2,
+        extra_eps: vec![1e-2],
+    }
+}
