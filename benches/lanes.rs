@@ -101,6 +101,7 @@ fn lanes(c: &mut Criterion) {
         ("lane_engine_auto_poly", None, LaneMath::Polynomial),
         ("lane_engine_w4_poly", Some(4), LaneMath::Polynomial),
         ("lane_engine_w8_poly", Some(8), LaneMath::Polynomial),
+        ("lane_engine_w16_poly", Some(16), LaneMath::Polynomial),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| black_box(smc::batch::run_with(&d, &trajs, &hz, w, math).unwrap()))

@@ -6,7 +6,7 @@ use std::time::Instant;
 use pulp::{Arch, Simd, WithSimd};
 use smc_sim::{RunCounters, SimOptions, ValidOptions};
 
-use crate::kernel::{Ctl, DuffingLanes, LanePlant, LorenzLanes, Pow, TimeScale, Y};
+use crate::kernel::{Ctl, DuffingLanes, LanePlant, LorenzLanes, Pow, SPow, TimeScale, K, Y};
 use crate::lane::L;
 use crate::metrics::Acc;
 use crate::{
@@ -172,11 +172,10 @@ impl<'a> Prepared<'a> {
         })
     }
 
-    /// The controller of a group (lanes `idx`; padding lanes repeat the first).
-    fn ctl<const W: usize, const M: usize>(&self, idx: &[usize; W]) -> Ctl<W, M> {
+    /// Column 0 of the linear terms `[Υ + ‖z1(0)‖Γ  I]` of a group (lanes `idx`; padding
+    /// lanes repeat the first).
+    fn lin0<const W: usize, const M: usize>(&self, idx: &[usize; W]) -> [L<W>; M] {
         let sp = &self.design.surface;
-        let lp = &self.design.law;
-        let (g, sg) = (&lp.gains, &lp.safeguards);
         let mut lin0 = [L::splat(0.0); M];
         for i in 0..M {
             for (l, &k) in idx.iter().enumerate() {
@@ -184,33 +183,42 @@ impl<'a> Prepared<'a> {
                 lin0[i].0[l] = sp.upsilon[i] + c * sp.gamma[i];
             }
         }
+        lin0
+    }
+
+    /// The controller's parameters every group shares.
+    fn ctl<const W: usize, const M: usize>(&self) -> Ctl<W, M> {
+        let sp = &self.design.surface;
+        let lp = &self.design.law;
+        let (g, sg) = (&lp.gains, &lp.safeguards);
         let qb_inv = lp.qb_inverse.as_ref().map(|q| {
-            let mut a = [[0.0; M]; M];
+            let mut a = [[L::splat(0.0); M]; M];
             for i in 0..M {
                 for j in 0..M {
-                    a[i][j] = q[i * M + j];
+                    a[i][j] = L::splat(q[i * M + j]);
                 }
             }
             a
         });
         Ctl {
-            lin0,
-            lam: core::array::from_fn(|i| sp.lambda[i]),
-            alpha: sp.alpha,
+            lam: core::array::from_fn(|i| L::splat(sp.lambda[i])),
+            alpha: L::splat(sp.alpha),
+            alpha_m1: L::splat(sp.alpha - 1.0),
             pow: self.pow,
-            eps: sp.epsilon,
-            eps_factor: self.eps_factor,
+            eps: L::splat(sp.epsilon),
+            eps_factor: L::splat(self.eps_factor),
             paper_form: matches!(sp.jacobian, smc_surface::JacobianForm::Paper),
-            k1: g.k1,
-            k2: g.k2,
-            k3: g.k3,
-            two_delta: 2.0 * g.delta,
-            qbn: lp.qb_norm,
+            k1: L::splat(g.k1),
+            mk2: L::splat(-g.k2),
+            k3: L::splat(g.k3),
+            two_delta: L::splat(2.0 * g.delta),
+            qbn: L::splat(lp.qb_norm),
             plain: sg.dead_zone == 0.0 && sg.leakage == 0.0,
-            dead_zone: sg.dead_zone,
-            leakage: sg.leakage,
-            leak_target: sg.leakage_target.unwrap_or(g.kappa_hat0),
-            kappa_max: sg.kappa_max,
+            dead_zone: L::splat(sg.dead_zone),
+            leaky: sg.leakage > 0.0,
+            leakage: L::splat(sg.leakage),
+            leak_target: L::splat(sg.leakage_target.unwrap_or(g.kappa_hat0)),
+            kappa_max: L::splat(sg.kappa_max),
             qb_inv,
         }
     }
@@ -257,13 +265,14 @@ impl<'a> Prepared<'a> {
                         }
                     }
                 }
-                Some((u0.s_power, scale, g))
+                Some((SPow::new(u0.s_power), scale, g))
             }
             Uncertainty::Duffing(_) => return unsupported("Duffing uncertainty on Lorenz"),
         };
+        let [a, b, c] = core::array::from_fn(|i| L(tru.map(|p| p[i])));
         Ok(LorenzLanes {
-            nom,
-            tru: core::array::from_fn(|i| L(tru.map(|p| p[i]))),
+            nom_l: [nom[0], -nom[0], nom[1], -nom[2]].map(L::splat),
+            tru: [a, -a, b, -c],
             same_model,
             unc,
             ts: self.time_scale(idx),
@@ -408,7 +417,7 @@ fn run_block<const W: usize, const M: usize, P: LanePlant<W, M>>(
         let active: [bool; W] = core::array::from_fn(|l| first + l < last);
         match plant_of(&idx) {
             Ok(pl) => chunks.push(ChunkSpec {
-                ctl: p.ctl::<W, M>(&idx),
+                lin0: p.lin0::<W, M>(&idx),
                 plant: pl,
                 idx,
                 active,
@@ -421,7 +430,11 @@ fn run_block<const W: usize, const M: usize, P: LanePlant<W, M>>(
         }
         first = last;
     }
-    for (spec, rs) in chunks.iter().zip(block(p, &chunks)) {
+    // the shared parameters and constants stay in memory, opaque to the optimiser (see
+    // `kernel::K`): each is an operand of the instruction that uses it
+    let ctl = std::hint::black_box(p.ctl::<W, M>());
+    let k = std::hint::black_box(K::<W>::new());
+    for (spec, rs) in chunks.iter().zip(block(p, &ctl, &k, &chunks)) {
         for (l, r) in rs.into_iter().enumerate() {
             if let Some(r) = r {
                 out[spec.idx[l]] = Some(r);
@@ -433,7 +446,8 @@ fn run_block<const W: usize, const M: usize, P: LanePlant<W, M>>(
 /// One lane group of a block: its controller, plant, trajectory indices and which lanes are
 /// real (not padding).
 struct ChunkSpec<const W: usize, const M: usize, P> {
-    ctl: Ctl<W, M>,
+    /// Column 0 of the group's linear terms.
+    lin0: [L<W>; M],
     plant: P,
     idx: [usize; W],
     active: [bool; W],
@@ -498,6 +512,8 @@ struct ChunkState<const W: usize, const M: usize> {
 #[inline(always)]
 fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
     p: &Prepared<'_>,
+    ctl: &Ctl<W, M>,
+    k: &K<W>,
     chunks: &[ChunkSpec<W, M, P>],
 ) -> Vec<[Option<LaneResult>; W]> {
     let started = Instant::now();
@@ -584,8 +600,8 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                 if !c.live {
                     continue;
                 }
-                let tt = time_terms(&mut cache, class[ci], &spec.plant, t);
-                let o = spec.ctl.eval(&spec.plant, &tt, &c.y);
+                let tt = time_terms(&mut cache, class[ci], &spec.plant, k, t);
+                let o = ctl.eval(&spec.lin0, k, &spec.plant, &tt, &c.y);
                 for l in 0..W {
                     if !c.alive[l] {
                         continue;
@@ -631,9 +647,9 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                         if !c.live {
                             continue;
                         }
-                        let tt = time_terms(&mut cache, class[ci], &spec.plant, ts);
-                        let input = if s == 0 { c.y } else { tmp[ci] };
-                        let k = spec.ctl.rhs(&spec.plant, &tt, &input);
+                        let tt = time_terms(&mut cache, class[ci], &spec.plant, k, ts);
+                        let input = if s == 0 { &c.y } else { &tmp[ci] };
+                        let k = ctl.rhs(&spec.lin0, k, &spec.plant, &tt, input);
                         if s == 0 {
                             ok1[ci] = k.finite();
                             sum[ci] = k;
@@ -691,11 +707,11 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                 break 'outer;
             }
             t = if target - tn <= tl { target } else { tn };
-            for (c, spec) in st.iter_mut().zip(chunks) {
+            for c in st.iter_mut() {
                 if !c.live {
                     continue;
                 }
-                spec.ctl.project(&mut c.y);
+                ctl.project(&mut c.y);
                 // ‖z‖ > bound: a sum of squares clearly below bound² needs no max-scaled norm
                 let mut ss = c.y.z1 * c.y.z1;
                 for j in 0..M {
@@ -777,12 +793,13 @@ fn time_terms<const W: usize, const M: usize, P: LanePlant<W, M>>(
     cache: &mut Option<(usize, P::Tt)>,
     class: usize,
     plant: &P,
+    k: &K<W>,
     t: f64,
 ) -> P::Tt {
     match *cache {
         Some((c, v)) if c == class => v,
         _ => {
-            let v = plant.time_terms(t);
+            let v = plant.time_terms(k, t);
             *cache = Some((class, v));
             v
         }

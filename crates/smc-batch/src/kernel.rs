@@ -4,7 +4,7 @@
 
 use smc_core::PowerPlan;
 
-use crate::lane::{Mask, L};
+use crate::lane::{Mask, PolyK, L};
 
 /// `T::max_value() · T::default_epsilon()` of the scalar fast-norm tests.
 pub(crate) const BIG: f64 = f64::MAX * f64::EPSILON;
@@ -118,6 +118,37 @@ impl<const W: usize, const M: usize> Y<W, M> {
     }
 }
 
+/// The kernel's constants, one copy per lane, held in memory once per block: an arithmetic
+/// instruction then loads its constant operand itself, where a constant known to the compiler
+/// would first be broadcast into a register (AVX2 has no broadcast operand), which at W = 8
+/// costs an instruction per use and registers the stage body does not have. The same numbers
+/// as `L::splat` of them: the same bits.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct K<const W: usize> {
+    pub one: L<W>,
+    pub m_one: L<W>,
+    pub half: L<W>,
+    pub big: L<W>,
+    pub c02: L<W>,
+    pub c03: L<W>,
+    pub poly: PolyK<W>,
+}
+
+impl<const W: usize> K<W> {
+    #[inline(always)]
+    pub(crate) fn new() -> Self {
+        Self {
+            one: L::splat(1.0),
+            m_one: L::splat(-1.0),
+            half: L::splat(0.5),
+            big: L::splat(BIG),
+            c02: L::splat(0.2),
+            c03: L::splat(0.3),
+            poly: PolyK::new(),
+        }
+    }
+}
+
 /// What a plant contributes to a lane group: its nominal drift (the controller's model) and the
 /// truth plant's drift and uncertainty.
 pub(crate) trait LanePlant<const W: usize, const M: usize> {
@@ -125,16 +156,18 @@ pub(crate) trait LanePlant<const W: usize, const M: usize> {
     /// for every chunk whose [`LanePlant::same_time_terms`] says they agree.
     type Tt: Copy;
     /// The time terms at `t`, with the scalar path's operations.
-    fn time_terms(&self, t: f64) -> Self::Tt;
+    fn time_terms(&self, k: &K<W>, t: f64) -> Self::Tt;
     /// `self` and `o` give the same time terms at every t (same parameters, bit for bit).
     fn same_time_terms(&self, o: &Self) -> bool;
     /// `a(t, z) = A* z + B* f(t, z)` of the nominal model (`RegularFormModel::drift`).
-    fn nominal_drift(&self, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; M]) -> (L<W>, [L<W>; M]);
+    fn nominal_drift(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; M])
+        -> (L<W>, [L<W>; M]);
     /// The truth plant's drift; `nominal` is the nominal drift at the same (t, z) (reused
     /// when the truth parameters equal the nominal ones in every lane: same inputs, same
     /// operations, same bits).
     fn truth_drift(
         &self,
+        k: &K<W>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; M],
@@ -145,6 +178,7 @@ pub(crate) trait LanePlant<const W: usize, const M: usize> {
     /// the square root of the same sum of squares, or the same max-scaled `smc_core::norm`).
     fn disturbance(
         &self,
+        k: &K<W>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; M],
@@ -153,30 +187,35 @@ pub(crate) trait LanePlant<const W: usize, const M: usize> {
     ) -> [L<W>; M];
 }
 
-/// The controller of eq. (26) over the paper's surface and law, per lane group.
+/// The controller of eq. (26) over the paper's surface and law: the parameters every lane
+/// group of a block shares, each held as one copy per lane (see [`K`]); a group's own column
+/// 0 of the linear terms is passed to [`Ctl::eval`].
 #[derive(Clone, Debug)]
 pub(crate) struct Ctl<const W: usize, const M: usize> {
-    /// Column 0 of `[Υ + ‖z1(0)‖Γ  I]` (per lane: ‖z1(0)‖ is the lane's).
-    pub lin0: [L<W>; M],
     /// Λ (n − m = 1: one column).
-    pub lam: [f64; M],
-    pub alpha: f64,
+    pub lam: [L<W>; M],
+    pub alpha: L<W>,
+    /// α − 1.
+    pub alpha_m1: L<W>,
     pub pow: Pow,
-    pub eps: f64,
-    pub eps_factor: f64,
+    pub eps: L<W>,
+    pub eps_factor: L<W>,
     pub paper_form: bool,
-    pub k1: f64,
-    pub k2: f64,
-    pub k3: f64,
-    pub two_delta: f64,
-    pub qbn: f64,
+    pub k1: L<W>,
+    /// −k2.
+    pub mk2: L<W>,
+    pub k3: L<W>,
+    pub two_delta: L<W>,
+    pub qbn: L<W>,
     pub plain: bool,
-    pub dead_zone: f64,
-    pub leakage: f64,
-    pub leak_target: f64,
-    pub kappa_max: f64,
+    pub dead_zone: L<W>,
+    /// The leakage rate is > 0.
+    pub leaky: bool,
+    pub leakage: L<W>,
+    pub leak_target: L<W>,
+    pub kappa_max: L<W>,
     /// `(QB*)⁻¹` row-major, `None` for the identity.
-    pub qb_inv: Option<[[f64; M]; M]>,
+    pub qb_inv: Option<[[L<W>; M]; M]>,
 }
 
 /// One evaluation of the controller (and what the plant needs of it).
@@ -190,23 +229,72 @@ pub(crate) struct CtlOut<const W: usize, const M: usize> {
 }
 
 impl<const W: usize, const M: usize> Ctl<W, M> {
-    /// `SlidingModeController::compute_into` with `NonlinearSurface::value_and_rate_body`
-    /// (n − m = 1) and `PaperAsta::eval`.
+    /// `s` and the drift part of `ṡ` (`NonlinearSurface::value_and_rate_body`, n − m = 1) from
+    /// the linear terms and the radial split of z1; `FAST`: `Radial::of` took its fast split
+    /// in every lane, so `some` is set in every lane and the selects on it are left out (a
+    /// select on an all-set mask is its first operand: the same bits).
     #[inline(always)]
-    pub fn eval<P: LanePlant<W, M>>(&self, p: &P, tt: &P::Tt, y: &Y<W, M>) -> CtlOut<W, M> {
+    #[allow(clippy::type_complexity)]
+    fn surface<const FAST: bool>(
+        &self,
+        mut s: [L<W>; M],
+        mut sd: [L<W>; M],
+        a1: L<W>,
+        (some, ra, unit, f): (Mask<W>, L<W>, L<W>, L<W>),
+    ) -> ([L<W>; M], [L<W>; M]) {
+        let zero = L::splat(0.0);
+        // add_nonlinear_value: s += (‖z1‖^α ẑ) Λ where that coefficient is nonzero
+        let c = ra * unit;
+        let add = if FAST {
+            c.ne(zero)
+        } else {
+            some.and(c.ne(zero))
+        };
+        for i in 0..M {
+            s[i] = add.select(s[i] + c * self.lam[i], s[i]);
+        }
+        // the rate through ∂ψ/∂z1 (exact or paper form)
+        let w = if self.paper_form {
+            (self.alpha * f) * a1
+        } else if FAST {
+            let proj = zero + unit * a1;
+            f * (a1 + (self.alpha_m1 * unit) * proj)
+        } else {
+            let proj = some.select(zero + unit * a1, zero);
+            let uj = some.select(unit, zero);
+            f * (a1 + (self.alpha_m1 * uj) * proj)
+        };
+        let addw = w.ne(zero);
+        for i in 0..M {
+            sd[i] = addw.select(sd[i] + w * self.lam[i], sd[i]);
+        }
+        (s, sd)
+    }
+
+    /// `SlidingModeController::compute_into` with `NonlinearSurface::value_and_rate_body`
+    /// (n − m = 1) and `PaperAsta::eval`; `lin0` is the group's column 0 of the linear terms.
+    #[inline(always)]
+    pub fn eval<P: LanePlant<W, M>>(
+        &self,
+        lin0: &[L<W>; M],
+        k: &K<W>,
+        p: &P,
+        tt: &P::Tt,
+        y: &Y<W, M>,
+    ) -> CtlOut<W, M> {
         let (z1, z2) = (y.z1, &y.z2);
-        let drift = p.nominal_drift(tt, z1, z2);
+        let drift = p.nominal_drift(k, tt, z1, z2);
         let (a1, a2) = (drift.0, &drift.1);
         let zero = L::splat(0.0);
-        let one = L::splat(1.0);
+        let one = k.one;
         // linear_terms: s_i = lin_i0 z_0 + Σ_j≥1 lin_ij z_j (lin_ij = δ for the z2 columns)
         let mut s = [zero; M];
         let mut sd = [zero; M];
         for i in 0..M {
-            let mut a = self.lin0[i] * z1;
-            let mut b = self.lin0[i] * a1;
+            let mut a = lin0[i] * z1;
+            let mut b = lin0[i] * a1;
             for j in 0..M {
-                let c = L::splat(if i == j { 1.0 } else { 0.0 });
+                let c = if i == j { one } else { zero };
                 a = a + c * z2[j];
                 b = b + c * a2[j];
             }
@@ -215,16 +303,14 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         }
         // Radial::of for one coordinate: fast split, max-scaled split, or None (z1 = 0, NaN)
         let r = z1.abs();
-        let big = L::splat(BIG);
-        let fast = (r * big).ge(one).and(r.le(big));
-        let (some, ra, unit, f) = if fast.all() {
+        let big = k.big;
+        let (s, sd) = if (r * big).ge(one).all() && r.le(big).all() {
             let inv = one / r;
             let ra = self.pow.eval(r);
-            let f = r
-                .gt(L::splat(self.eps))
-                .select(ra * inv, L::splat(self.eps_factor));
-            (fast, ra, z1 * inv, f)
+            let f = r.gt(self.eps).select(ra * inv, self.eps_factor);
+            self.surface::<true>(s, sd, a1, (Mask([!0; W]), ra, z1 * inv, f))
         } else {
+            let fast = (r * big).ge(one).and(r.le(big));
             let some = r.gt(zero);
             let yq = z1 / r;
             let rho = fast.select(one, (zero + yq * yq).sqrt());
@@ -235,39 +321,21 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
             let unit = some.select(fast.select(z1 * inv, (z1 / r) / rho), zero);
             let nr = r * rho;
             let f = some
-                .and(nr.gt(L::splat(self.eps)))
-                .select(fast.select(ra * inv, ra / nr), L::splat(self.eps_factor));
-            (some, ra, unit, f)
+                .and(nr.gt(self.eps))
+                .select(fast.select(ra * inv, ra / nr), self.eps_factor);
+            self.surface::<false>(s, sd, a1, (some, ra, unit, f))
         };
-        // add_nonlinear_value: s += (‖z1‖^α ẑ) Λ where that coefficient is nonzero
-        let c = ra * unit;
-        let add = some.and(c.ne(zero));
-        for i in 0..M {
-            s[i] = add.select(s[i] + c * L::splat(self.lam[i]), s[i]);
-        }
-        // the rate through ∂ψ/∂z1 (exact or paper form)
-        let w = if self.paper_form {
-            (L::splat(self.alpha) * f) * a1
-        } else {
-            let proj = some.select(zero + unit * a1, zero);
-            let uj = some.select(unit, zero);
-            f * (a1 + (L::splat(self.alpha - 1.0) * uj) * proj)
-        };
-        let addw = w.ne(zero);
-        for i in 0..M {
-            sd[i] = addw.select(sd[i] + w * L::splat(self.lam[i]), sd[i]);
-        }
         // PaperAsta::eval with unit_vector_sta_kernel
         let kappa = y.kp;
-        let g = L::splat(self.k1) + L::splat(self.qbn) * kappa;
+        let g = self.k1 + self.qbn * kappa;
         let mut ss = zero;
         for i in 0..M {
             ss = ss + s[i] * s[i];
         }
-        let fastn = ss.finite().and((ss * big).ge(one));
-        let ns = if fastn.all() {
+        let ns = if ss.finite().all() && (ss * big).ge(one).all() {
             ss.sqrt()
         } else {
+            let fastn = ss.finite().and((ss * big).ge(one));
             let mut ns = ss.sqrt();
             for l in 0..W {
                 if !fastn.get(l) {
@@ -285,25 +353,34 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         let inv_rs = one / rs;
         let mut rr = [zero; M];
         let mut dsg = [zero; M];
-        let k3 = L::splat(self.k3);
-        let mk2 = L::splat(-self.k2);
-        for i in 0..M {
-            let si = s[i];
-            rr[i] = nz.select(k3 * si - y.sg[i], (g * (si * inv_rs) + k3 * si) - y.sg[i]);
-            dsg[i] = nz.select(zero, mk2 * (si / ns));
-        }
-        let rs = nz.select(ns, rs);
-        let mut rate = (L::splat(self.qbn) * rs) / L::splat(self.two_delta);
+        let (k3, mk2) = (self.k3, self.mk2);
+        let rs = if nz.any() {
+            for i in 0..M {
+                let si = s[i];
+                rr[i] = nz.select(k3 * si - y.sg[i], (g * (si * inv_rs) + k3 * si) - y.sg[i]);
+                dsg[i] = nz.select(zero, mk2 * (si / ns));
+            }
+            nz.select(ns, rs)
+        } else {
+            // no lane has s = 0 (the common case): every select above takes its second operand
+            for i in 0..M {
+                let si = s[i];
+                rr[i] = (g * (si * inv_rs) + k3 * si) - y.sg[i];
+                dsg[i] = mk2 * (si / ns);
+            }
+            rs
+        };
+        let mut rate = (self.qbn * rs) / self.two_delta;
         if !self.plain {
-            rate = ns.lt(L::splat(self.dead_zone)).select(zero, rate);
-            if self.leakage > 0.0 {
-                rate = rate - L::splat(self.leakage) * (kappa - L::splat(self.leak_target));
+            rate = ns.lt(self.dead_zone).select(zero, rate);
+            if self.leaky {
+                rate = rate - self.leakage * (kappa - self.leak_target);
             }
         }
-        rate = kappa
-            .ge(L::splat(self.kappa_max))
-            .and(rate.gt(zero))
-            .select(zero, rate);
+        let at_max = kappa.ge(self.kappa_max);
+        if at_max.any() {
+            rate = at_max.and(rate.gt(zero)).select(zero, rate);
+        }
         // u = −(QB*)⁻¹ (ṡ_drift + r)
         let mut u = [zero; M];
         match &self.qb_inv {
@@ -316,7 +393,7 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
                 for i in 0..M {
                     let mut acc = zero;
                     for j in 0..M {
-                        acc = acc + L::splat(q[i][j]) * (sd[j] + rr[j]);
+                        acc = acc + q[i][j] * (sd[j] + rr[j]);
                     }
                     u[i] = -acc;
                 }
@@ -335,17 +412,24 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
     /// `PaperAsta::project`: `κ̂ ← κ̂_max` where `κ̂ > κ̂_max`.
     #[inline(always)]
     pub fn project(&self, y: &mut Y<W, M>) {
-        let km = L::splat(self.kappa_max);
+        let km = self.kappa_max;
         y.kp = y.kp.gt(km).select(km, y.kp);
     }
 
     /// The closed-loop right-hand side (`ClosedLoop::rhs`: controller, then
     /// `UncertainPlant::rhs` with `B* = [0; I]`).
     #[inline(always)]
-    pub fn rhs<P: LanePlant<W, M>>(&self, p: &P, tt: &P::Tt, y: &Y<W, M>) -> Y<W, M> {
-        let o = self.eval(p, tt, y);
-        let (dz1, mut dz2) = p.truth_drift(tt, y.z1, &y.z2, o.drift);
-        let d = p.disturbance(tt, y.z1, &y.z2, &o.u, o.ns);
+    pub fn rhs<P: LanePlant<W, M>>(
+        &self,
+        lin0: &[L<W>; M],
+        k: &K<W>,
+        p: &P,
+        tt: &P::Tt,
+        y: &Y<W, M>,
+    ) -> Y<W, M> {
+        let o = self.eval(lin0, k, p, tt, y);
+        let (dz1, mut dz2) = p.truth_drift(k, tt, y.z1, &y.z2, o.drift);
+        let d = p.disturbance(k, tt, y.z1, &y.z2, &o.u, o.ns);
         for j in 0..M {
             dz2[j] = dz2[j] + (o.u[j] + d[j]);
         }
@@ -377,30 +461,60 @@ impl<const W: usize> TimeScale<W> {
     }
 }
 
+/// The power p of `‖s‖^p` in the Lorenz uncertainty (`surface_norm_pow`), its special cases
+/// decided once per group instead of at every evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum SPow {
+    /// p = 0: the factor is 1.
+    Zero,
+    /// p = 1/2: `√‖s‖`.
+    Half,
+    /// p = 1: `‖s‖`.
+    One,
+    /// Any other p: `powf`.
+    Other(f64),
+}
+
+impl SPow {
+    pub(crate) fn new(p: f64) -> Self {
+        if p == 0.0 {
+            SPow::Zero
+        } else if p == 0.5 {
+            SPow::Half
+        } else if p == 1.0 {
+            SPow::One
+        } else {
+            SPow::Other(p)
+        }
+    }
+}
+
 /// Lorenz, eq. (41)–(42), with the paper's uncertainty (`smc_plant::systems::lorenz`).
 #[derive(Clone, Debug)]
 pub(crate) struct LorenzLanes<const W: usize> {
-    /// Nominal a, b, c.
-    pub nom: [f64; 3],
-    /// Truth a, b, c per lane.
-    pub tru: [L<W>; 3],
+    /// Nominal `[a, −a, b, −c]`, one copy per lane.
+    pub nom_l: [L<W>; 4],
+    /// Truth `[a, −a, b, −c]` per lane.
+    pub tru: [L<W>; 4],
     pub same_model: bool,
     /// `(s_power, scale, G)` per lane; None: no uncertainty (`NoDisturbance`).
-    pub unc: Option<(f64, L<W>, [[L<W>; 2]; 2])>,
+    pub unc: Option<(SPow, L<W>, [[L<W>; 2]; 2])>,
     pub ts: TimeScale<W>,
     /// Per-lane `sin`/`cos` by the vectorised polynomial instead of libm ([`crate::LaneMath`]).
     pub poly: bool,
 }
 
-/// `add_a_z` of `RegularFormModel::drift` for the Lorenz A* and f = [−z1 z3, z1 z2].
+/// `add_a_z` of `RegularFormModel::drift` for the Lorenz A* and f = [−z1 z3, z1 z2];
+/// `p = [a, −a, b, −c]`.
 #[inline(always)]
-fn lorenz_drift<const W: usize>(a: L<W>, b: L<W>, c: L<W>, z: [L<W>; 3]) -> (L<W>, [L<W>; 2]) {
+fn lorenz_drift<const W: usize>(k: &K<W>, p: &[L<W>; 4], z: [L<W>; 3]) -> (L<W>, [L<W>; 2]) {
     let zero = L::splat(0.0);
+    let [a, na, b, nc] = *p;
     let f0 = -z[0] * z[2];
     let f1 = z[0] * z[1];
-    let o0 = ((zero + (-a) * z[0]) + a * z[1]) + zero * z[2];
-    let o1 = ((f0 + b * z[0]) + L::splat(-1.0) * z[1]) + zero * z[2];
-    let o2 = ((f1 + zero * z[0]) + zero * z[1]) + (-c) * z[2];
+    let o0 = ((zero + na * z[0]) + a * z[1]) + zero * z[2];
+    let o1 = ((f0 + b * z[0]) + k.m_one * z[1]) + zero * z[2];
+    let o2 = ((f1 + zero * z[0]) + zero * z[1]) + nc * z[2];
     (o0, [o1, o2])
 }
 
@@ -408,7 +522,7 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
     /// `(sin 2t', t'/6)` of φ with t' = k t (zeros without uncertainty).
     type Tt = (L<W>, L<W>);
     #[inline(always)]
-    fn time_terms(&self, t: f64) -> (L<W>, L<W>) {
+    fn time_terms(&self, k: &K<W>, t: f64) -> (L<W>, L<W>) {
         if self.unc.is_none() {
             return (L::splat(0.0), L::splat(0.0));
         }
@@ -419,7 +533,10 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
             }
             TimeScale::PerLane(kt) => {
                 let tt = kt * L::splat(t);
-                (lane_sin(L::splat(2.0) * tt, self.poly), tt / L::splat(6.0))
+                (
+                    lane_sin(k, L::splat(2.0) * tt, self.poly),
+                    tt / L::splat(6.0),
+                )
             }
         }
     }
@@ -434,13 +551,19 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
         }
     }
     #[inline(always)]
-    fn nominal_drift(&self, _tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 2]) -> (L<W>, [L<W>; 2]) {
-        let [a, b, c] = self.nom.map(L::splat);
-        lorenz_drift(a, b, c, [z1, z2[0], z2[1]])
+    fn nominal_drift(
+        &self,
+        k: &K<W>,
+        _tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; 2],
+    ) -> (L<W>, [L<W>; 2]) {
+        lorenz_drift(k, &self.nom_l, [z1, z2[0], z2[1]])
     }
     #[inline(always)]
     fn truth_drift(
         &self,
+        k: &K<W>,
         _tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 2],
@@ -449,12 +572,13 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
         if self.same_model {
             nominal
         } else {
-            lorenz_drift(self.tru[0], self.tru[1], self.tru[2], [z1, z2[0], z2[1]])
+            lorenz_drift(k, &self.tru, [z1, z2[0], z2[1]])
         }
     }
     #[inline(always)]
     fn disturbance(
         &self,
+        k: &K<W>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 2],
@@ -466,25 +590,19 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
             return [zero; 2];
         };
         // surface_norm_pow(s, p)
-        let k = if *p == 0.0 {
-            L::splat(1.0)
-        } else {
-            let v = if *p == 0.5 {
-                ns.sqrt()
-            } else if *p == 1.0 {
-                ns
-            } else {
-                ns.map(|r| r.powf(*p))
-            };
-            ns.eq(zero).select(zero, v)
+        let kp = match *p {
+            SPow::Zero => k.one,
+            SPow::Half => ns.eq(zero).select(zero, ns.sqrt()),
+            SPow::One => ns.eq(zero).select(zero, ns),
+            SPow::Other(p) => ns.eq(zero).select(zero, ns.map(|r| r.powf(p))),
         };
         // phi(t', z) with t' = k t
         let (s2t, t6) = *tt;
         let (x1, x2, x3) = (z1, z2[0], z2[1]);
-        let half = L::splat(0.5) * x1 * x1;
-        let phi0 = half + s2t * x1 + L::splat(0.2) * x2 + x3 + t6 + s2t * s2t;
-        let phi1 = half + L::splat(0.3) * lane_cos(x1, self.poly) + L::splat(0.5) * x2 * x3;
-        let sk = *scale * k;
+        let half = k.half * x1 * x1;
+        let phi0 = half + s2t * x1 + k.c02 * x2 + x3 + t6 + s2t * s2t;
+        let phi1 = half + k.c03 * lane_cos(k, x1, self.poly) + k.half * x2 * x3;
+        let sk = *scale * kp;
         [
             sk * phi0 + g[0][0] * u[0] + g[0][1] * u[1],
             sk * phi1 + g[1][0] * u[0] + g[1][1] * u[1],
@@ -511,9 +629,9 @@ pub(crate) struct DuffingLanes<const W: usize> {
 
 /// Per-lane `sin` by libm or, with `poly`, by the vectorised polynomial.
 #[inline(always)]
-fn lane_sin<const W: usize>(x: L<W>, poly: bool) -> L<W> {
+fn lane_sin<const W: usize>(k: &K<W>, x: L<W>, poly: bool) -> L<W> {
     if poly {
-        x.sin_poly()
+        x.sin_cos_poly_with(false, &k.poly)
     } else {
         x.map(f64::sin)
     }
@@ -521,9 +639,9 @@ fn lane_sin<const W: usize>(x: L<W>, poly: bool) -> L<W> {
 
 /// Per-lane `cos` by libm or, with `poly`, by the vectorised polynomial.
 #[inline(always)]
-fn lane_cos<const W: usize>(x: L<W>, poly: bool) -> L<W> {
+fn lane_cos<const W: usize>(k: &K<W>, x: L<W>, poly: bool) -> L<W> {
     if poly {
-        x.cos_poly()
+        x.sin_cos_poly_with(true, &k.poly)
     } else {
         x.map(f64::cos)
     }
@@ -532,6 +650,7 @@ fn lane_cos<const W: usize>(x: L<W>, poly: bool) -> L<W> {
 /// `RegularFormModel::drift` for the Duffing A* and f = −z1³ + l cos(ω t) (`lcos` = l cos ωt).
 #[inline(always)]
 fn duffing_drift<const W: usize>(
+    k: &K<W>,
     c1: L<W>,
     c2: L<W>,
     lcos: L<W>,
@@ -540,7 +659,7 @@ fn duffing_drift<const W: usize>(
 ) -> (L<W>, [L<W>; 1]) {
     let zero = L::splat(0.0);
     let f = -(z1 * z1 * z1) + lcos;
-    let o0 = (zero + zero * z1) + L::splat(1.0) * z2;
+    let o0 = (zero + zero * z1) + k.one * z2;
     let o1 = (f + (-c1) * z1) + (-c2) * z2;
     (o0, [o1])
 }
@@ -549,7 +668,7 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
     /// `(l cos ωt` of the nominal model, `cos ωt` of the truth plant, `cos(ν k t)` of d).
     type Tt = (L<W>, L<W>, L<W>);
     #[inline(always)]
-    fn time_terms(&self, t: f64) -> Self::Tt {
+    fn time_terms(&self, k: &K<W>, t: f64) -> Self::Tt {
         let zero = L::splat(0.0);
         let [_, _, l, om] = self.nom;
         let lcos = L::splat(l * (om * t).cos());
@@ -558,13 +677,15 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         } else if self.omega_uniform {
             L::splat((self.tru[3].0[0] * t).cos())
         } else {
-            lane_cos(self.tru[3] * L::splat(t), self.poly)
+            lane_cos(k, self.tru[3] * L::splat(t), self.poly)
         };
         let dcos = match &self.unc {
             None => zero,
             Some((_, nu, ..)) => match self.ts {
-                TimeScale::Uniform(k) => L::splat((nu * (k * t)).cos()),
-                TimeScale::PerLane(k) => lane_cos(L::splat(*nu) * (k * L::splat(t)), self.poly),
+                TimeScale::Uniform(kt) => L::splat((nu * (kt * t)).cos()),
+                TimeScale::PerLane(kt) => {
+                    lane_cos(k, L::splat(*nu) * (kt * L::splat(t)), self.poly)
+                }
             },
         };
         (lcos, tcos, dcos)
@@ -591,13 +712,20 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         truth && dist
     }
     #[inline(always)]
-    fn nominal_drift(&self, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 1]) -> (L<W>, [L<W>; 1]) {
+    fn nominal_drift(
+        &self,
+        k: &K<W>,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; 1],
+    ) -> (L<W>, [L<W>; 1]) {
         let [c1, c2, _, _] = self.nom;
-        duffing_drift(L::splat(c1), L::splat(c2), tt.0, z1, z2[0])
+        duffing_drift(k, L::splat(c1), L::splat(c2), tt.0, z1, z2[0])
     }
     #[inline(always)]
     fn truth_drift(
         &self,
+        k: &K<W>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 1],
@@ -607,11 +735,12 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
             return nominal;
         }
         let [c1, c2, l, _] = self.tru;
-        duffing_drift(c1, c2, l * tt.1, z1, z2[0])
+        duffing_drift(k, c1, c2, l * tt.1, z1, z2[0])
     }
     #[inline(always)]
     fn disturbance(
         &self,
+        k: &K<W>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 1],
@@ -622,6 +751,6 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
             return [L::splat(0.0)];
         };
         let cos = tt.2;
-        [*amp * cos + *ks * lane_sin(z1, self.poly) + *kp * z1 * z2[0] + *g * u[0]]
+        [*amp * cos + *ks * lane_sin(k, z1, self.poly) + *kp * z1 * z2[0] + *g * u[0]]
     }
 }

@@ -14,6 +14,62 @@ use core::ops::{Add, Div, Mul, Neg, Sub};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct L<const W: usize>(pub [f64; W]);
 
+/// The constants of [`L::sin_cos_poly_with`], one copy per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct PolyK<const W: usize> {
+    range: L<W>,
+    two_over_pi: L<W>,
+    shift: L<W>,
+    p: [L<W>; 4],
+    s: [L<W>; 6],
+    c: [L<W>; 6],
+    half: L<W>,
+    one: L<W>,
+}
+
+impl<const W: usize> Default for PolyK<W> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const W: usize> PolyK<W> {
+    /// The constants (see [`L::sin_cos_poly_with`]).
+    #[inline(always)]
+    pub fn new() -> Self {
+        let sp = L::splat;
+        Self {
+            range: sp(1e5),
+            two_over_pi: sp(core::f64::consts::FRAC_2_PI),
+            shift: sp(6_755_399_441_055_744.0), // 1.5 · 2^52
+            p: [
+                sp(1.5707963267341256),
+                sp(6.077100506303966e-11),
+                sp(2.0222662487111665e-21),
+                sp(8.4784276603689e-32), // π/2 − P1 − P2 − P3
+            ],
+            s: [
+                sp(-0.16666666666666632),
+                sp(0.00833333333332249),
+                sp(-0.0001984126982985795),
+                sp(2.7557313707070068e-06),
+                sp(-2.5050760253406863e-08),
+                sp(1.58969099521155e-10),
+            ],
+            c: [
+                sp(0.0416666666666666),
+                sp(-0.001388888888887411),
+                sp(2.480158728947673e-05),
+                sp(-2.7557314351390663e-07),
+                sp(2.087572321298175e-09),
+                sp(-1.1359647557788195e-11),
+            ],
+            half: sp(0.5),
+            one: sp(1.0),
+        }
+    }
+}
+
 /// A per-lane condition: all bits set (true) or clear (false).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Mask<const W: usize>(pub [u64; W]);
@@ -106,17 +162,15 @@ impl<const W: usize> L<W> {
         }
         Mask(r)
     }
-    /// Lane-wise `sin x` by a branch-free polynomial the compiler vectorises (see
-    /// [`L::sin_cos_poly`]); not the libm bits.
-    #[inline(always)]
+    /// Lane-wise `sin x` by the polynomial of [`L::sin_cos_poly_with`] (the tests' entry).
+    #[cfg(test)]
     pub fn sin_poly(self) -> Self {
-        self.sin_cos_poly(false)
+        self.sin_cos_poly_with(false, &PolyK::new())
     }
-    /// Lane-wise `cos x` by a branch-free polynomial the compiler vectorises (see
-    /// [`L::sin_cos_poly`]); not the libm bits.
-    #[inline(always)]
+    /// Lane-wise `cos x` by the polynomial of [`L::sin_cos_poly_with`] (the tests' entry).
+    #[cfg(test)]
     pub fn cos_poly(self) -> Self {
-        self.sin_cos_poly(true)
+        self.sin_cos_poly_with(true, &PolyK::new())
     }
     /// `sin x` (or `cos x` with `cos`) per lane without a libm call: the argument is reduced
     /// to `r ∈ [−π/4, π/4]` with `x = jπ/2 + r` by a Cody–Waite split of π/2 into three parts
@@ -131,50 +185,43 @@ impl<const W: usize> L<W> {
     /// 1e5 and next to multiples of π/2 (the reduced argument is rounded to one double, where
     /// fdlibm carries a second one).
     /// No operation is fused, so the bits are the same on every instruction set.
+    /// The constants are read from `k` (the engine keeps one per block in memory, so that each
+    /// is an operand loaded by the arithmetic instruction itself rather than broadcast into a
+    /// register first; the same numbers, so the same bits).
     #[inline(always)]
-    pub fn sin_cos_poly(self, cos: bool) -> Self {
-        const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
-        const P1: f64 = 1.5707963267341256;
-        const P2: f64 = 6.077100506303966e-11;
-        const P3: f64 = 2.0222662487111665e-21;
-        const P4: f64 = 8.4784276603689e-32; // π/2 − P1 − P2 − P3
-        const S1: f64 = -0.16666666666666632;
-        const S2: f64 = 0.00833333333332249;
-        const S3: f64 = -0.0001984126982985795;
-        const S4: f64 = 2.7557313707070068e-06;
-        const S5: f64 = -2.5050760253406863e-08;
-        const S6: f64 = 1.58969099521155e-10;
-        const C1: f64 = 0.0416666666666666;
-        const C2: f64 = -0.001388888888887411;
-        const C3: f64 = 2.480158728947673e-05;
-        const C4: f64 = -2.7557314351390663e-07;
-        const C5: f64 = 2.087572321298175e-09;
-        const C6: f64 = -1.1359647557788195e-11;
+    pub fn sin_cos_poly_with(self, cos: bool, k: &PolyK<W>) -> Self {
         let mut out = [0.0; W];
         let mut wide = 0u64;
         for i in 0..W {
             let x = self.0[i];
             // lanes outside the reduction's range get a finite stand-in, fixed below
-            let big = !(x.abs() <= 1e5);
+            let big = !(x.abs() <= k.range.0[i]);
             wide |= big as u64;
             let x = if big { 0.0 } else { x };
-            let shifted = x * core::f64::consts::FRAC_2_PI + SHIFT;
+            let shifted = x * k.two_over_pi.0[i] + k.shift.0[i];
             let q = shifted.to_bits();
-            let j = shifted - SHIFT;
-            let r = (((x - j * P1) - j * P2) - j * P3) - j * P4;
+            let j = shifted - k.shift.0[i];
+            let r = (((x - j * k.p[0].0[i]) - j * k.p[1].0[i]) - j * k.p[2].0[i]) - j * k.p[3].0[i];
             let z = r * r;
-            let sin = r + (z * r) * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+            let s = &k.s;
+            let sin = r
+                + (z * r)
+                    * (s[0].0[i]
+                        + z * (s[1].0[i]
+                            + z * (s[2].0[i] + z * (s[3].0[i] + z * (s[4].0[i] + z * s[5].0[i])))));
             let w4 = z * z;
-            let rc = z * (C1 + z * (C2 + z * C3)) + (w4 * w4) * (C4 + z * (C5 + z * C6));
-            let hz = 0.5 * z;
-            let one_hz = 1.0 - hz;
-            let cosr = one_hz + (((1.0 - one_hz) - hz) + z * rc);
+            let c = &k.c;
+            let rc = z * (c[0].0[i] + z * (c[1].0[i] + z * c[2].0[i]))
+                + (w4 * w4) * (c[3].0[i] + z * (c[4].0[i] + z * c[5].0[i]));
+            let hz = k.half.0[i] * z;
+            let one_hz = k.one.0[i] - hz;
+            let cosr = one_hz + (((k.one.0[i] - one_hz) - hz) + z * rc);
             // sin x = sin r, cos r, −sin r, −cos r for k = j mod 4 = 0..3, and
             // cos x = sin(x + π/2): the same table one quadrant on
-            let k = if cos { q.wrapping_add(1) } else { q };
-            let odd = 0u64.wrapping_sub(k & 1);
+            let kq = if cos { q.wrapping_add(1) } else { q };
+            let odd = 0u64.wrapping_sub(kq & 1);
             let v = (cosr.to_bits() & odd) | (sin.to_bits() & !odd);
-            out[i] = f64::from_bits(v ^ ((k & 2) << 62));
+            out[i] = f64::from_bits(v ^ ((kq & 2) << 62));
         }
         if wide != 0 {
             for i in 0..W {
@@ -219,6 +266,15 @@ impl<const W: usize> Mask<W> {
         let mut a = !0u64;
         for i in 0..W {
             a &= self.0[i];
+        }
+        a != 0
+    }
+    /// Some lane set.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        let mut a = 0u64;
+        for i in 0..W {
+            a |= self.0[i];
         }
         a != 0
     }
