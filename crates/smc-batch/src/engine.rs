@@ -571,9 +571,16 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
         })
         .collect();
     // per chunk: the RK4 stage input, the running sum k1 + 2k2 + 2k3 + k4, k1's finiteness
-    let mut tmp: Vec<Y<W, M>> = st.iter().map(|c| c.y).collect();
-    let mut sum: Vec<Y<W, M>> = tmp.clone();
-    let mut ok1: Vec<crate::lane::Mask<W>> = vec![crate::lane::Mask([0; W]); nc];
+    let mut hot: Vec<Stage<W, M>> = st
+        .iter()
+        .zip(&class)
+        .map(|(c, &class)| Stage {
+            tmp: c.y,
+            sum: c.y,
+            fin1: L::splat(0.0),
+            class,
+        })
+        .collect();
     let n_grid = vo.grid_points() as u64;
     let dt_out = hz.dt_out;
     let tol = |t: f64| 1e-9 * dt_out + 8.0 * f64::EPSILON * t.abs().max(1.0);
@@ -629,6 +636,8 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
         let tl = tol(t);
         while target - t > tl {
             let t_prev = t;
+            // a step that will not advance time keeps the state before it for the report
+            let stalls = |tn: f64| tn.is_nan() || tn <= t_prev;
             let tn = if t >= target {
                 t
             } else {
@@ -643,37 +652,44 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                 for s in 0..4 {
                     let ts = stage_t[s];
                     let mut cache: Option<(usize, P::Tt)> = None;
-                    for (ci, (c, spec)) in st.iter().zip(chunks).enumerate() {
+                    for ((c, spec), h) in st.iter().zip(chunks).zip(hot.iter_mut()) {
                         if !c.live {
                             continue;
                         }
-                        let tt = time_terms(&mut cache, class[ci], &spec.plant, k, ts);
-                        let input = if s == 0 { &c.y } else { &tmp[ci] };
-                        let k = ctl.rhs(&spec.lin0, k, &spec.plant, &tt, input);
+                        let tt = time_terms(&mut cache, h.class, &spec.plant, k, ts);
+                        let input = if s == 0 { &c.y } else { &h.tmp };
+                        let kv = ctl.rhs(&spec.lin0, k, &spec.plant, &tt, input);
                         if s == 0 {
-                            ok1[ci] = k.finite();
-                            sum[ci] = k;
+                            h.fin1 = kv.finite_sum();
+                            h.sum = kv;
                         } else {
-                            sum[ci] = sum[ci].axpy(sum_w[s], &k);
+                            h.sum = h.sum.axpy(sum_w[s], &kv);
                         }
                         if s < 3 {
-                            tmp[ci] = c.y.axpy(next_a[s], &k);
+                            h.tmp = c.y.axpy(next_a[s], &kv);
                         }
                     }
                 }
-                for (ci, c) in st.iter_mut().enumerate() {
+                let keep = stalls(t_new);
+                for (c, h) in st.iter_mut().zip(hot.iter_mut()) {
                     if !c.live {
                         continue;
                     }
-                    let y_prev = c.y;
-                    let v = y_prev.axpy(hh / 6.0, &sum[ci]);
-                    let ok = ok1[ci].and(v.finite());
-                    c.y = v;
-                    if ok.all() {
+                    let v = c.y.axpy(hh / 6.0, &h.sum);
+                    // zero in the lanes where k1 and the new state are finite, NaN elsewhere
+                    let fin = h.fin1 + v.finite_sum();
+                    if keep {
+                        // kept for the underflow report below
+                        h.tmp = c.y;
+                    }
+                    if fin.eq(L::splat(0.0)).all() {
                         // every lane finite (the common case): nothing to mask
-                        tmp[ci] = y_prev;
+                        c.y = v;
                         continue;
                     }
+                    let ok = fin.eq(L::splat(0.0));
+                    let y_prev = c.y;
+                    c.y = v;
                     for l in 0..W {
                         if c.alive[l] && !ok.get(l) {
                             c.fault[l] = Some(LaneFault::NonFinite { t: t_prev });
@@ -682,8 +698,6 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                             c.all_alive = false;
                         }
                     }
-                    // kept for the underflow check below
-                    tmp[ci] = y_prev;
                 }
                 t_new
             };
@@ -694,7 +708,7 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                         continue;
                     }
                     // the state before this (non-advancing) step
-                    let y_prev = if t >= target { c.y } else { tmp[ci] };
+                    let y_prev = if t >= target { c.y } else { hot[ci].tmp };
                     for l in 0..W {
                         if c.alive[l] {
                             c.fault[l] = Some(LaneFault::StepUnderflow { t });
@@ -717,7 +731,8 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                 for j in 0..M {
                     ss = ss + c.y.z2[j] * c.y.z2[j];
                 }
-                if c.all_alive && fast_bound && ss.finite().and(ss.le(thr_l)).all() {
+                // (ss ≤ thr with a finite thr implies a finite ss)
+                if c.all_alive && fast_bound && ss.le(thr_l).all() {
                     // every lane runs and is clearly inside the bound (the common case)
                     continue;
                 }
@@ -785,6 +800,19 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
             })
         })
         .collect()
+}
+
+/// The RK4 stage data of one chunk (kept apart from [`ChunkState`] so that the stage loop
+/// walks a compact array).
+struct Stage<const W: usize, const M: usize> {
+    /// The input of the next stage, `y + a k`.
+    tmp: Y<W, M>,
+    /// `k1 + 2 k2 + 2 k3 + k4` so far.
+    sum: Y<W, M>,
+    /// [`Y::finite_sum`] of k1.
+    fin1: L<W>,
+    /// The first chunk whose time terms equal this one's.
+    class: usize,
 }
 
 /// The time terms of `plant` at `t`, reused from `cache` when it holds those of the same class.

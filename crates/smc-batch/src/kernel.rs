@@ -84,14 +84,17 @@ impl<const W: usize, const M: usize> Y<W, M> {
         r
     }
 
-    /// Lanes whose every component is finite.
+    /// Per lane, `Σ (x − x)` over the components: +0 where every component is finite, NaN
+    /// where one is not (`x − x` is +0 for finite x, NaN for ±∞ and NaN): which lanes are
+    /// finite from two operations per component instead of a compare and a mask merge.
     #[inline(always)]
-    pub fn finite(&self) -> Mask<W> {
-        let mut m = self.z1.finite().and(self.kp.finite());
+    pub fn finite_sum(&self) -> L<W> {
+        let mut a = (self.z1 - self.z1) + (self.kp - self.kp);
         for j in 0..M {
-            m = m.and(self.z2[j].finite()).and(self.sg[j].finite());
+            a = a + (self.z2[j] - self.z2[j]);
+            a = a + (self.sg[j] - self.sg[j]);
         }
-        m
+        a
     }
 
     /// Lane `i` as `(z, w)`.
@@ -752,5 +755,43 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         };
         let cos = tt.2;
         [*amp * cos + *ks * lane_sin(k, z1, self.poly) + *kp * z1 * z2[0] + *g * u[0]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{L, Y};
+
+    #[test]
+    fn finite_sum_is_zero_exactly_in_the_lanes_whose_every_component_is_finite() {
+        let v = [0.0, -0.0, 1e308, -5e-324, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 3.0];
+        // each special value in each component in turn; the other lanes finite
+        for comp in 0..6 {
+            for (l, &x) in v.iter().enumerate() {
+                let mut y = Y::<8, 2> {
+                    z1: L([1.0; 8]),
+                    z2: [L([-2.0; 8]), L([0.5; 8])],
+                    sg: [L([0.0; 8]), L([-0.0; 8])],
+                    kp: L([1e300; 8]),
+                };
+                let c = match comp {
+                    0 => &mut y.z1,
+                    1 => &mut y.z2[0],
+                    2 => &mut y.z2[1],
+                    3 => &mut y.sg[0],
+                    4 => &mut y.sg[1],
+                    _ => &mut y.kp,
+                };
+                c.0[l] = x;
+                let f = y.finite_sum();
+                for i in 0..8 {
+                    let finite = i != l || x.is_finite();
+                    assert_eq!(f.0[i] == 0.0, finite, "component {comp}, lane {i}, x = {x}");
+                    if finite {
+                        assert_eq!(f.0[i].to_bits(), 0, "+0 exactly");
+                    }
+                }
+            }
+        }
     }
 }
