@@ -176,13 +176,20 @@ pub(crate) trait LanePlant<const W: usize, const M: usize> {
         z2: &[L<W>; M],
         nominal: (L<W>, [L<W>; M]),
     ) -> (L<W>, [L<W>; M]);
-    /// `d(t, z, u, s)`; `ns = ‖s‖` as the law computed it (the disturbance's `‖s‖` is the
-    /// same number: `smc_plant::disturbance::surface_norm_pow` and the law's `fast_norm` take
-    /// the square root of the same sum of squares, or the same max-scaled `smc_core::norm`).
+    /// The terms of `d` that depend on (t, z) alone.
+    type Pre: Copy;
+    /// [`LanePlant::Pre`] at (t, z): evaluated before the controller, so that the processor
+    /// works on it while the controller's chain of square roots and divisions is in flight
+    /// (independent operations in another order: the same bits).
+    fn dist_pre(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; M]) -> Self::Pre;
+    /// `d(t, z, u, s)` from `pre` ([`LanePlant::dist_pre`] at the same (t, z)); `ns = ‖s‖` as
+    /// the law computed it (the disturbance's `‖s‖` is the same number:
+    /// `smc_plant::disturbance::surface_norm_pow` and the law's `fast_norm` take the square
+    /// root of the same sum of squares, or the same max-scaled `smc_core::norm`).
     fn disturbance(
         &self,
         k: &K<W>,
-        tt: &Self::Tt,
+        pre: &Self::Pre,
         z1: L<W>,
         z2: &[L<W>; M],
         u: &[L<W>; M],
@@ -286,10 +293,15 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         y: &Y<W, M>,
     ) -> CtlOut<W, M> {
         let (z1, z2) = (y.z1, &y.z2);
+        let one = k.one;
+        // first the long chains of z1 alone (1/‖z1‖ and the square roots of ‖z1‖^α), so that
+        // they are in flight while the rest is evaluated
+        let r = z1.abs();
+        let inv = one / r;
+        let pa = self.pow.eval(r);
         let drift = p.nominal_drift(k, tt, z1, z2);
         let (a1, a2) = (drift.0, &drift.1);
         let zero = L::splat(0.0);
-        let one = k.one;
         // linear_terms: s_i = lin_i0 z_0 + Σ_j≥1 lin_ij z_j (lin_ij = δ for the z2 columns)
         let mut s = [zero; M];
         let mut sd = [zero; M];
@@ -305,11 +317,9 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
             sd[i] = b;
         }
         // Radial::of for one coordinate: fast split, max-scaled split, or None (z1 = 0, NaN)
-        let r = z1.abs();
         let big = k.big;
         let (s, sd) = if (r * big).ge(one).all() && r.le(big).all() {
-            let inv = one / r;
-            let ra = self.pow.eval(r);
+            let ra = pa;
             let f = r.gt(self.eps).select(ra * inv, self.eps_factor);
             self.surface::<true>(s, sd, a1, (Mask([!0; W]), ra, z1 * inv, f))
         } else {
@@ -317,8 +327,6 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
             let some = r.gt(zero);
             let yq = z1 / r;
             let rho = fast.select(one, (zero + yq * yq).sqrt());
-            let inv = one / r;
-            let pa = self.pow.eval(r);
             let prho = self.pow.eval(rho);
             let ra = some.select(rho.eq(one).select(pa, pa * prho), zero);
             let unit = some.select(fast.select(z1 * inv, (z1 / r) / rho), zero);
@@ -430,9 +438,10 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         tt: &P::Tt,
         y: &Y<W, M>,
     ) -> Y<W, M> {
+        let pre = p.dist_pre(k, tt, y.z1, &y.z2);
         let o = self.eval(lin0, k, p, tt, y);
         let (dz1, mut dz2) = p.truth_drift(k, tt, y.z1, &y.z2, o.drift);
-        let d = p.disturbance(k, tt, y.z1, &y.z2, &o.u, o.ns);
+        let d = p.disturbance(k, &pre, y.z1, &y.z2, &o.u, o.ns);
         for j in 0..M {
             dz2[j] = dz2[j] + (o.u[j] + d[j]);
         }
@@ -578,13 +587,27 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
             lorenz_drift(k, &self.tru, [z1, z2[0], z2[1]])
         }
     }
+    /// φ(t', z) with t' = k t (zeros without uncertainty).
+    type Pre = [L<W>; 2];
+    #[inline(always)]
+    fn dist_pre(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 2]) -> [L<W>; 2] {
+        if self.unc.is_none() {
+            return [L::splat(0.0); 2];
+        }
+        let (s2t, t6) = *tt;
+        let (x1, x2, x3) = (z1, z2[0], z2[1]);
+        let half = k.half * x1 * x1;
+        let phi0 = half + s2t * x1 + k.c02 * x2 + x3 + t6 + s2t * s2t;
+        let phi1 = half + k.c03 * lane_cos(k, x1, self.poly) + k.half * x2 * x3;
+        [phi0, phi1]
+    }
     #[inline(always)]
     fn disturbance(
         &self,
         k: &K<W>,
-        tt: &Self::Tt,
-        z1: L<W>,
-        z2: &[L<W>; 2],
+        pre: &[L<W>; 2],
+        _z1: L<W>,
+        _z2: &[L<W>; 2],
         u: &[L<W>; 2],
         ns: L<W>,
     ) -> [L<W>; 2] {
@@ -599,12 +622,7 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
             SPow::One => ns.eq(zero).select(zero, ns),
             SPow::Other(p) => ns.eq(zero).select(zero, ns.map(|r| r.powf(p))),
         };
-        // phi(t', z) with t' = k t
-        let (s2t, t6) = *tt;
-        let (x1, x2, x3) = (z1, z2[0], z2[1]);
-        let half = k.half * x1 * x1;
-        let phi0 = half + s2t * x1 + k.c02 * x2 + x3 + t6 + s2t * s2t;
-        let phi1 = half + k.c03 * lane_cos(k, x1, self.poly) + k.half * x2 * x3;
+        let [phi0, phi1] = *pre;
         let sk = *scale * kp;
         [
             sk * phi0 + g[0][0] * u[0] + g[0][1] * u[1],
@@ -740,21 +758,31 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         let [c1, c2, l, _] = self.tru;
         duffing_drift(k, c1, c2, l * tt.1, z1, z2[0])
     }
+    /// `A cos(ν t') + k_s sin z1 + k_p z1 z2` (zero without uncertainty).
+    type Pre = L<W>;
+    #[inline(always)]
+    fn dist_pre(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 1]) -> L<W> {
+        let Some((amp, _, ks, kp, _)) = &self.unc else {
+            return L::splat(0.0);
+        };
+        let cos = tt.2;
+        *amp * cos + *ks * lane_sin(k, z1, self.poly) + *kp * z1 * z2[0]
+    }
     #[inline(always)]
     fn disturbance(
         &self,
-        k: &K<W>,
-        tt: &Self::Tt,
-        z1: L<W>,
-        z2: &[L<W>; 1],
+        _k: &K<W>,
+        pre: &L<W>,
+        _z1: L<W>,
+        _z2: &[L<W>; 1],
         u: &[L<W>; 1],
         _ns: L<W>,
     ) -> [L<W>; 1] {
-        let Some((amp, _, ks, kp, g)) = &self.unc else {
+        let Some((.., g)) = &self.unc else {
             return [L::splat(0.0)];
         };
-        let cos = tt.2;
-        [*amp * cos + *ks * lane_sin(k, z1, self.poly) + *kp * z1 * z2[0] + *g * u[0]]
+        // ((A cos + k_s sin z1) + k_p z1 z2) + g u: the scalar sum's left-to-right order
+        [*pre + *g * u[0]]
     }
 }
 
