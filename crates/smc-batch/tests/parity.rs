@@ -568,3 +568,36 @@ fn a_step_that_does_not_advance_time_stops_every_lane() {
         assert_eq!(bits(&r.final_z), bits(&tr.z0), "lane {i}");
     }
 }
+
+/// The kernel's fast paths (every lane on `Radial::of`'s fast split, no lane with s = 0, the
+/// ‖s‖-power special cases decided once per group) and the general code they stand in for: a
+/// group of eight with z(0) = 0 (s = 0 and z1 = 0: the masked radial split and the s = 0
+/// selects), z1(0) = 0 alone, a z1(0) below the fast split's range (1e-300) and five ordinary
+/// lanes, under each special power p of the Lorenz uncertainty and a general one — every lane
+/// bit for bit the scalar run.
+#[test]
+fn fast_paths_and_their_general_code_equal_scalar_runs() {
+    let d = lorenz_design(AdaptationSafeguards::default());
+    let hz = horizon(0.05, 1e6);
+    for p in [0.5, 0.0, 1.0, 0.7] {
+        let mut g = Lcg(29);
+        let mut trajs: Vec<Trajectory> = (0..8).map(|_| lorenz_traj(&mut g, false)).collect();
+        for (i, z0) in [[0.0, 0.0, 0.0], [0.0, 2.0, -1.0], [1e-300, 1.0, 0.5]]
+            .into_iter()
+            .enumerate()
+        {
+            trajs[i].z0 = z0.to_vec();
+            trajs[i].z1_initial_norm = z0[0].abs();
+        }
+        for t in &mut trajs {
+            let Uncertainty::Lorenz(u) = &mut t.uncertainty else {
+                unreachable!()
+            };
+            u.s_power = p;
+        }
+        let lanes = smc_batch::run_with_width(&d, &trajs, &hz, Some(8)).unwrap();
+        for (i, (l, tr)) in lanes.iter().zip(&trajs).enumerate() {
+            assert_same(l, &scalar(&d, tr, &hz), &format!("p = {p}, lane {i}"));
+        }
+    }
+}
