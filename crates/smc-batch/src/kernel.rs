@@ -792,7 +792,16 @@ mod tests {
 
     #[test]
     fn finite_sum_is_zero_exactly_in_the_lanes_whose_every_component_is_finite() {
-        let v = [0.0, -0.0, 1e308, -5e-324, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 3.0];
+        let v = [
+            0.0,
+            -0.0,
+            1e308,
+            -5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            3.0,
+        ];
         // each special value in each component in turn; the other lanes finite
         for comp in 0..6 {
             for (l, &x) in v.iter().enumerate() {

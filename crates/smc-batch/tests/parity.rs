@@ -356,7 +356,11 @@ fn failing_lanes_are_masked_and_reported_alone() {
         }) => {
             // the lane stops where the scalar run's last finite state is, with that state
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(res[1].t_reached.to_bits(), last_t.to_bits(), "overflow lane t");
+            assert_eq!(
+                res[1].t_reached.to_bits(),
+                last_t.to_bits(),
+                "overflow lane t"
+            );
             assert_eq!(bits(&res[1].final_z), bits(last_z), "overflow lane z");
             assert_eq!(bits(&res[1].final_w), bits(last_w), "overflow lane w");
         }
