@@ -88,6 +88,7 @@ impl<const W: usize, const M: usize> Y<W, M> {
     /// where one is not (`x − x` is +0 for finite x, NaN for ±∞ and NaN): which lanes are
     /// finite from two operations per component instead of a compare and a mask merge.
     #[inline(always)]
+    #[allow(clippy::eq_op)] // x − x is the point: +0 or NaN
     pub fn finite_sum(&self) -> L<W> {
         let mut a = (self.z1 - self.z1) + (self.kp - self.kp);
         for j in 0..M {
