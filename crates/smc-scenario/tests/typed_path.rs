@@ -68,6 +68,43 @@ fn shipped_runs_are_bit_identical_to_the_boxed_parts() {
     }
 }
 
+/// A visitor that reports the controller's type name.
+#[derive(Debug)]
+struct TypeName;
+impl PartsVisitor for TypeName {
+    type Output = &'static str;
+    fn visit<const D: usize, P: smc_core::Plant<f64>, C: smc_core::Controller<f64>>(
+        self,
+        _p: P,
+        _c: C,
+    ) -> &'static str {
+        std::any::type_name::<C>()
+    }
+}
+
+/// The typed path's controllers are over this crate's own model wrapper, never over the plain
+/// `LorenzModel`/`DuffingModel`: otherwise rustc would share this crate's copy of the
+/// controller's out-of-line step with every downstream crate that builds the same controller
+/// (a user's loop, the controller benchmarks), which would then call it indirectly through the
+/// global offset table instead of calling a copy of its own (docs/performance.md).
+#[test]
+fn typed_controllers_are_over_a_model_type_of_the_scenario_crate() {
+    for (name, model) in [
+        ("lorenz.toml", "LorenzNonlinearity"),
+        ("lorenz-sta.toml", "LorenzNonlinearity"),
+        ("duffing.toml", "DuffingNonlinearity"),
+    ] {
+        let sc = scenario(name, 0.1);
+        let ty = with_typed_parts(&sc, &sc, Default::default(), None, TypeName).unwrap();
+        assert!(ty.contains("SlidingModeController<"), "{name}: {ty}");
+        assert!(
+            ty.contains("smc_scenario::build::typed::TypedModel<smc_plant::"),
+            "{name}: {ty}"
+        );
+        assert!(ty.contains(model), "{name}: {ty}");
+    }
+}
+
 #[test]
 fn other_shapes_take_the_boxed_path() {
     for name in [

@@ -19,7 +19,7 @@
 //! measurement noise ([`Noise`]) are typed adapters too.
 
 use smc_control::{PaperAsta, SlidingModeController};
-use smc_core::{Controller, Plant};
+use smc_core::{Controller, ControllerFault, ModelDims, NominalModel, Plant, Real};
 use smc_plant::{TimeScaled, UncertainPlant};
 use smc_surface::{InitialState, JacobianForm, NonlinearSurface};
 
@@ -52,6 +52,60 @@ pub struct Noise {
     pub seed: u64,
     /// Slot length (s).
     pub slot: f64,
+}
+
+/// The nominal model of a typed run, under a type of this crate's own.
+///
+/// Every method forwards to the wrapped model (inlined: the same operations, the same bits).
+/// Why the wrapper: rustc shares a generic function's machine code with downstream crates
+/// when an upstream crate has instantiated it with the same types, and a downstream call to
+/// that shared copy goes through the global offset table (an indirect call) instead of a
+/// direct call to a copy of its own. `SlidingModeController::compute_into` is a real
+/// (`#[inline(never)]`) call, so if this crate instantiated the controller over the plain
+/// `LorenzModel`/`DuffingModel`, every downstream crate that builds the same controller (a
+/// user's loop, the controller benchmarks) would call this crate's copy indirectly
+/// (docs/performance.md, "The constant case back to its pre-B*(t, z) cost").
+#[derive(Clone, Debug)]
+struct TypedModel<Nm>(Nm);
+
+impl<T: Real, Nm: NominalModel<T>> NominalModel<T> for TypedModel<Nm> {
+    #[inline(always)]
+    fn state_dim(&self) -> usize {
+        self.0.state_dim()
+    }
+    #[inline(always)]
+    fn input_dim(&self) -> usize {
+        self.0.input_dim()
+    }
+    #[inline(always)]
+    fn drift(&self, t: T, z: &[T], out: &mut [T]) {
+        self.0.drift(t, z, out)
+    }
+    #[inline(always)]
+    fn input_matrix(&self, out: &mut [T]) {
+        self.0.input_matrix(out)
+    }
+    #[inline(always)]
+    fn input_matrix_at(&self, t: T, z: &[T], out: &mut [T]) {
+        self.0.input_matrix_at(t, z, out)
+    }
+    #[inline(always)]
+    fn constant_input(&self) -> bool {
+        self.0.constant_input()
+    }
+    #[inline(always)]
+    fn domain_fault(&self, t: T, z: &[T]) -> Option<ControllerFault> {
+        self.0.domain_fault(t, z)
+    }
+}
+
+impl<Nm: ModelDims> ModelDims for TypedModel<Nm> {
+    type N = Nm::N;
+    type M = Nm::M;
+    #[inline(always)]
+    fn dims(&self) -> (Self::N, Self::M) {
+        self.0.dims()
+    }
 }
 
 /// The truth plant with or without the time-scaled disturbance.
@@ -139,7 +193,7 @@ macro_rules! typed_system {
     ($nominal:expr, $o:expr, $noise:expr, $v:expr, $model:expr, $truth_model:expr, $dist:expr, $n:ty, $m:ty, $d:expr) => {{
         let (nominal, o, noise, v) = ($nominal, $o, $noise, $v);
         let parts = (|| {
-            let model = $model.ok()?;
+            let model = TypedModel($model.ok()?);
             let tm = $truth_model.ok()?;
             let d = $dist.ok()?;
             let truth = match o.frequency_scale {
