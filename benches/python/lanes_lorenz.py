@@ -14,6 +14,14 @@ The arithmetic is that of the hand-written Rust loop of benches/common/mod.rs wi
     python3 benches/python/lanes_lorenz.py numba 1024 2000 5
     python3 benches/python/lanes_lorenz.py all   1024 1000 5   # the three, one after another
 
+With more than one core, the same loop as a Python user would spread it over the cores:
+
+    python3 benches/python/lanes_lorenz.py numba-parallel 1024 2000 5   # prange over trajectories
+    SMC_JAX_DEVICES=2 python3 benches/python/lanes_lorenz.py jax-devices 1024 2000 5
+                      # the batch sharded over 2 XLA host devices (one thread each)
+
+(numba-parallel uses NUMBA_NUM_THREADS threads, default: all cores.)
+
 Arguments: implementation, N trajectories, steps per timed call, repeats. Prints the median
 (and min) wall time per trajectory-step in ns over the repeats; one thread for Numba (no
 parallel=True), JAX/XLA on the CPU (it may use more than one thread for large arrays: the
@@ -128,10 +136,47 @@ def bench_jax(n, steps, reps):
     return times, np.asarray(y)
 
 
-def bench_numba(n, steps, reps):
+def bench_jax_devices(n, steps, reps):
+    """`bench_jax` with the batch sharded over the XLA host devices (SMC_JAX_DEVICES)."""
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    # K host "devices": the batch is split into K shards, one per device
+    jax.config.update("jax_num_cpu_devices", int(os.environ.get("SMC_JAX_DEVICES", "1")))
+    import jax.numpy as jnp
+    from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+    devices = jax.devices()
+    if len(devices) < 2:
+        sys.exit("jax-devices: set SMC_JAX_DEVICES=K (K >= 2) to get K host devices")
+    mesh = Mesh(np.array(devices), ("batch",))
+    by_column = NamedSharding(mesh, PartitionSpec(None, "batch"))
+    by_entry = NamedSharding(mesh, PartitionSpec("batch"))
+    y0, la, lb = initial(n)
+    y0 = jax.device_put(y0, by_column)
+    la, lb = jax.device_put(la, by_entry), jax.device_put(lb, by_entry)
+
+    @jax.jit
+    def run(y, la, lb):
+        def body(i, y):
+            return rk4_arrays(jnp, i * H, y, la, lb)
+
+        return jax.lax.fori_loop(0, steps, body, y)
+
+    run(y0, la, lb).block_until_ready()  # compile
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        y = run(y0, la, lb).block_until_ready()
+        times.append(time.perf_counter() - t0)
+    print(f"jax-devices: {len(devices)} devices, output sharding {y.sharding}", flush=True)
+    return times, np.asarray(y)
+
+
+def bench_numba(n, steps, reps, parallel=False):
     import math
 
-    from numba import njit
+    from numba import njit, prange
 
     @njit(cache=False, fastmath=False)
     def rhs(t, z1, z2, z3, g1, g2, k, la, lb):
@@ -169,32 +214,44 @@ def bench_numba(n, steps, reps):
         return (a1, a2 + u1 + dd0, a3 + u2 + dd1, -0.2 * e * s1, -0.2 * e * s2, sq / 0.3)
 
     @njit(cache=False, fastmath=False)
+    def advance(out, i, la, lb, steps):
+        z1, z2, z3, g1, g2, k = out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i]
+        a, b = la[i], lb[i]
+        t = 0.0
+        for _ in range(steps):
+            k1 = rhs(t, z1, z2, z3, g1, g2, k, a, b)
+            hh = 0.5 * H
+            k2 = rhs(t + hh, z1 + hh * k1[0], z2 + hh * k1[1], z3 + hh * k1[2],
+                     g1 + hh * k1[3], g2 + hh * k1[4], k + hh * k1[5], a, b)
+            k3 = rhs(t + hh, z1 + hh * k2[0], z2 + hh * k2[1], z3 + hh * k2[2],
+                     g1 + hh * k2[3], g2 + hh * k2[4], k + hh * k2[5], a, b)
+            k4 = rhs(t + H, z1 + H * k3[0], z2 + H * k3[1], z3 + H * k3[2],
+                     g1 + H * k3[3], g2 + H * k3[4], k + H * k3[5], a, b)
+            w = H / 6.0
+            z1 += w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            z2 += w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            z3 += w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            g1 += w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+            g2 += w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
+            k += w * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5])
+            t += H
+        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i] = z1, z2, z3, g1, g2, k
+
+    @njit(cache=False, fastmath=False)
     def run(y, la, lb, steps):
-        n = y.shape[1]
         out = y.copy()
-        for i in range(n):
-            z1, z2, z3, g1, g2, k = out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i]
-            a, b = la[i], lb[i]
-            t = 0.0
-            for _ in range(steps):
-                k1 = rhs(t, z1, z2, z3, g1, g2, k, a, b)
-                hh = 0.5 * H
-                k2 = rhs(t + hh, z1 + hh * k1[0], z2 + hh * k1[1], z3 + hh * k1[2],
-                         g1 + hh * k1[3], g2 + hh * k1[4], k + hh * k1[5], a, b)
-                k3 = rhs(t + hh, z1 + hh * k2[0], z2 + hh * k2[1], z3 + hh * k2[2],
-                         g1 + hh * k2[3], g2 + hh * k2[4], k + hh * k2[5], a, b)
-                k4 = rhs(t + H, z1 + H * k3[0], z2 + H * k3[1], z3 + H * k3[2],
-                         g1 + H * k3[3], g2 + H * k3[4], k + H * k3[5], a, b)
-                w = H / 6.0
-                z1 += w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-                z2 += w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-                z3 += w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-                g1 += w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
-                g2 += w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
-                k += w * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5])
-                t += H
-            out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i] = z1, z2, z3, g1, g2, k
+        for i in range(y.shape[1]):
+            advance(out, i, la, lb, steps)
         return out
+
+    @njit(cache=False, fastmath=False, parallel=True)
+    def run_par(y, la, lb, steps):
+        out = y.copy()
+        for i in prange(y.shape[1]):
+            advance(out, i, la, lb, steps)
+        return out
+
+    run = run_par if parallel else run
 
     y0, la, lb = initial(n)
     run(y0, la, lb, 2)  # compile
@@ -213,6 +270,8 @@ def main():
     reps = int(sys.argv[4]) if len(sys.argv) > 4 else 5
     impls = {"numpy": bench_numpy, "jax": bench_jax, "numba": bench_numba}
     names = list(impls) if which == "all" else [which]
+    impls["numba-parallel"] = lambda n, steps, reps: bench_numba(n, steps, reps, parallel=True)
+    impls["jax-devices"] = bench_jax_devices
     finals = {}
     for name in names:
         times, y = impls[name](n, steps, reps)
