@@ -18,6 +18,7 @@
 //! Criterion's "thrpt" is trajectory-steps per second; ns per trajectory-step = 1e9 / thrpt.
 //!
 //! `cargo bench --bench lanes -- --warm-up-time 1 --measurement-time 5`
+//! (`SMC_LANES_STEPS=1000 cargo bench ...` for 1000 steps per trajectory instead of 300)
 
 mod common;
 
@@ -35,7 +36,17 @@ use std::hint::black_box;
 use std::time::Duration;
 
 const N: usize = 1024;
-const STEPS: usize = 300;
+/// Steps per trajectory and iteration: `SMC_LANES_STEPS`, default 300 (the earlier rounds'
+/// figure). The per-trajectory set-up and the metrics' finish are amortised over these steps;
+/// `benches/python/lanes_lorenz.py` times its loop over the steps it is given (1000 in the
+/// documented rounds), so a like-for-like round sets both to the same number.
+fn steps_per_trajectory() -> usize {
+    std::env::var("SMC_LANES_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .filter(|&k| k > 0)
+        .unwrap_or(300)
+}
 const H: f64 = 1e-4;
 
 fn initial_states() -> Vec<[f64; 3]> {
@@ -77,10 +88,10 @@ fn trajectories(z0: &[[f64; 3]]) -> Vec<Trajectory> {
         .collect()
 }
 
-fn horizon() -> Horizon {
+fn horizon(steps: usize) -> Horizon {
     Horizon {
         t0: 0.0,
-        t_final: STEPS as f64 * H,
+        t_final: steps as f64 * H,
         dt_out: 10.0 * H,
         h: H,
         divergence_bound: 1e6,
@@ -92,15 +103,16 @@ fn horizon() -> Horizon {
 fn lanes(c: &mut Criterion) {
     let z0 = initial_states();
     let trajs = trajectories(&z0);
-    let (d, hz) = (design(), horizon());
+    let steps = steps_per_trajectory();
+    let (d, hz) = (design(), horizon(steps));
     eprintln!(
         "[lanes] host group width {} ({} trajectories x {} steps per iteration)",
         smc::batch::lane_width(),
         N,
-        STEPS
+        steps
     );
     let mut g = c.benchmark_group("lanes_lorenz_1024");
-    g.throughput(Throughput::Elements((N * STEPS) as u64));
+    g.throughput(Throughput::Elements((N * steps) as u64));
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(5));
     g.bench_function("hand_written_scalar", |b| {
@@ -108,7 +120,7 @@ fn lanes(c: &mut Criterion) {
             for z in &z0 {
                 let mut y = [z[0], z[1], z[2], 0.0, 0.0, 1.0];
                 let mut t = 0.0;
-                for _ in 0..STEPS {
+                for _ in 0..steps {
                     rk4_baseline_step(black_box(t), &mut y, H);
                     t += H;
                 }
@@ -121,7 +133,7 @@ fn lanes(c: &mut Criterion) {
             for z in &z0 {
                 let mut y = [z[0], z[1], z[2], 0.0, 0.0, 1.0];
                 let mut t = 0.0;
-                for _ in 0..STEPS {
+                for _ in 0..steps {
                     rk4_baseline_sqrt_step(black_box(t), &mut y, H);
                     t += H;
                 }
