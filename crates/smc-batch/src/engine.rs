@@ -504,6 +504,32 @@ struct ChunkState<const W: usize, const M: usize> {
     all_alive: bool,
 }
 
+impl<const W: usize, const M: usize> ChunkState<W, M> {
+    /// The grid sample at `t` of every running lane (`n` = state dimension) from the
+    /// controller's `u` and `s` at the chunk's state: a lane whose `u` is not finite fails
+    /// there (state and counters as they stand), the others push `(t, z, u, s, κ̂)`.
+    #[inline(never)]
+    fn sample(&mut self, n: usize, u: &[L<W>; M], s: &[L<W>; M], t: f64, steps: u64, evals: u64) {
+        for l in 0..W {
+            if !self.alive[l] {
+                continue;
+            }
+            let ul: [f64; M] = core::array::from_fn(|i| u[i].0[l]);
+            let sl: [f64; M] = core::array::from_fn(|i| s[i].0[l]);
+            if ul.iter().any(|x| !x.is_finite()) {
+                self.fault[l] = Some(LaneFault::NonFinite { t });
+                self.end[l] = (t, steps, evals, self.y);
+                self.alive[l] = false;
+                self.all_alive = false;
+                continue;
+            }
+            let (z, w) = self.y.lane(l);
+            self.acc[l].push(t, &z[..n], &ul, &sl, w[M]);
+        }
+        self.live = self.alive.iter().any(|&x| x);
+    }
+}
+
 /// The chunks of one block over the whole horizon: `smc_sim`'s continuous loop
 /// (`Run::continuous`) with one time line for all of them. Each RK4 stage is evaluated for
 /// every live chunk before the next stage starts (the iterations of a stage are independent,
@@ -596,38 +622,32 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
     let mut steps: u64 = 0;
     let mut evals: u64 = 0;
     let any_live = |st: &[ChunkState<W, M>]| st.iter().any(|c| c.live);
+    // a grid sample at t left to the next step's first stage
+    let mut pending = false;
     'outer: loop {
         if !any_live(&st) {
             break;
         }
         if vo.grid_time(kg) <= t + tol(t) {
             evals += 1;
-            let mut cache: Option<(usize, P::Tt)> = None;
-            for (ci, (c, spec)) in st.iter_mut().zip(chunks).enumerate() {
-                if !c.live {
-                    continue;
-                }
-                let tt = time_terms(&mut cache, class[ci], &spec.plant, k, t);
-                let o = ctl.eval(&spec.lin0, k, &spec.plant, &tt, &c.y);
-                for l in 0..W {
-                    if !c.alive[l] {
-                        continue;
-                    }
-                    let u: [f64; M] = core::array::from_fn(|i| o.u[i].0[l]);
-                    let s: [f64; M] = core::array::from_fn(|i| o.s[i].0[l]);
-                    let (z, w) = c.y.lane(l);
-                    if u.iter().any(|x| !x.is_finite()) {
-                        c.fault[l] = Some(LaneFault::NonFinite { t });
-                        c.end[l] = (t, steps, evals, c.y);
-                        c.alive[l] = false;
-                        c.all_alive = false;
-                        continue;
-                    }
-                    c.acc[l].push(t, &z[..n], &u, &s, w[M]);
-                }
-                c.live = c.alive.iter().any(|&x| x);
-            }
             kg += 1;
+            // the sample's u and s are those of the next step's first stage, which evaluates
+            // the controller at the same (t, y) (the same operations on the same inputs: the
+            // same bits) — unless no step follows: after the last grid point, or when the next
+            // one is within the tolerance of this one
+            if kg < n_grid && vo.grid_time(kg) - t > tol(t) {
+                pending = true;
+            } else {
+                let mut cache: Option<(usize, P::Tt)> = None;
+                for (ci, (c, spec)) in st.iter_mut().zip(chunks).enumerate() {
+                    if !c.live {
+                        continue;
+                    }
+                    let tt = time_terms(&mut cache, class[ci], &spec.plant, k, t);
+                    let o = ctl.eval(&spec.lin0, k, &spec.plant, &tt, &c.y);
+                    c.sample(n, &o.u, &o.s, t, steps, evals);
+                }
+            }
             if kg >= n_grid {
                 break;
             }
@@ -652,13 +672,19 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                 for s in 0..4 {
                     let ts = stage_t[s];
                     let mut cache: Option<(usize, P::Tt)> = None;
-                    for ((c, spec), h) in st.iter().zip(chunks).zip(hot.iter_mut()) {
+                    for ((c, spec), h) in st.iter_mut().zip(chunks).zip(hot.iter_mut()) {
                         if !c.live {
                             continue;
                         }
                         let tt = time_terms(&mut cache, h.class, &spec.plant, k, ts);
                         let input = if s == 0 { &c.y } else { &h.tmp };
-                        let kv = ctl.rhs(&spec.lin0, k, &spec.plant, &tt, input);
+                        let kv = if s == 0 && pending {
+                            let (kv, u, sv) = ctl.rhs(&spec.lin0, k, &spec.plant, &tt, input);
+                            c.sample(n, &u, &sv, t, steps, evals);
+                            kv
+                        } else {
+                            ctl.rhs(&spec.lin0, k, &spec.plant, &tt, input).0
+                        };
                         if s == 0 {
                             h.fin1 = kv.finite_sum();
                             h.sum = kv;
@@ -669,6 +695,7 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                             h.tmp = c.y.axpy(next_a[s], &kv);
                         }
                     }
+                    pending = false;
                 }
                 let keep = stalls(t_new);
                 for (c, h) in st.iter_mut().zip(hot.iter_mut()) {

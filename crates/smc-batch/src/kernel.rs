@@ -429,8 +429,10 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
     }
 
     /// The closed-loop right-hand side (`ClosedLoop::rhs`: controller, then
-    /// `UncertainPlant::rhs` with `B* = [0; I]`).
+    /// `UncertainPlant::rhs` with `B* = [0; I]`), and the controller's `u` and `s` on the way
+    /// (a grid sample at this (t, y) is theirs).
     #[inline(always)]
+    #[allow(clippy::type_complexity)]
     pub fn rhs<P: LanePlant<W, M>>(
         &self,
         lin0: &[L<W>; M],
@@ -438,7 +440,7 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         p: &P,
         tt: &P::Tt,
         y: &Y<W, M>,
-    ) -> Y<W, M> {
+    ) -> (Y<W, M>, [L<W>; M], [L<W>; M]) {
         let pre = p.dist_pre(k, tt, y.z1, &y.z2);
         let o = self.eval(lin0, k, p, tt, y);
         let (dz1, mut dz2) = p.truth_drift(k, tt, y.z1, &y.z2, o.drift);
@@ -446,12 +448,13 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         for j in 0..M {
             dz2[j] = dz2[j] + (o.u[j] + d[j]);
         }
-        Y {
+        let dy = Y {
             z1: dz1,
             z2: dz2,
             sg: o.dsg,
             kp: o.dkp,
-        }
+        };
+        (dy, o.u, o.s)
     }
 }
 

@@ -266,6 +266,32 @@ fn lorenz_lanes_equal_scalar_runs() {
     }
 }
 
+/// A grid sample's u and s come from the next step's first stage (the same controller
+/// evaluation at the same (t, y)) unless no step follows; output grids that are every step, not
+/// a multiple of h (the step clipped to each grid point), finer than h, and a final grid point
+/// off the step grid: each lane equals its scalar run bit for bit.
+#[test]
+fn grid_samples_equal_scalar_runs_on_every_output_grid() {
+    let mut g = Lcg(5);
+    let trajs: Vec<Trajectory> = (0..5).map(|i| lorenz_traj(&mut g, i % 2 == 0)).collect();
+    let d = lorenz_design(AdaptationSafeguards::default());
+    for (dt_out, t_final) in [(H, 0.05), (2.5 * H, 0.05), (0.7 * H, 0.01), (1e-3, 0.0123)] {
+        let hz = Horizon {
+            dt_out,
+            t_final,
+            ..horizon(t_final, 1e6)
+        };
+        let lanes = smc_batch::run(&d, &trajs, &hz).unwrap();
+        for (i, (l, tr)) in lanes.iter().zip(&trajs).enumerate() {
+            assert_same(
+                l,
+                &scalar(&d, tr, &hz),
+                &format!("dt_out {dt_out}, lorenz {i}"),
+            );
+        }
+    }
+}
+
 #[test]
 fn lorenz_with_safeguards_equals_scalar() {
     let sg = AdaptationSafeguards {
