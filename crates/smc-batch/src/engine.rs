@@ -8,7 +8,7 @@ use smc_sim::{RunCounters, SimOptions, ValidOptions};
 
 use crate::kernel::{Ctl, DuffingLanes, LanePlant, LorenzLanes, Pow, SPow, TimeScale, K, Y};
 use crate::lane::L;
-use crate::metrics::Acc;
+use crate::metrics::{norm_lanes, Acc};
 use crate::{
     BatchError, Design, Horizon, LaneFault, LaneMath, LaneResult, LaneStatus, PlantParams,
     Trajectory, Uncertainty,
@@ -510,12 +510,16 @@ impl<const W: usize, const M: usize> ChunkState<W, M> {
     /// there (state and counters as they stand), the others push `(t, z, u, s, κ̂)`.
     #[inline(never)]
     fn sample(&mut self, n: usize, u: &[L<W>; M], s: &[L<W>; M], t: f64, steps: u64, evals: u64) {
+        // ‖z‖ and ‖s‖ of every lane at once
+        let mut z = [self.y.z1; 4];
+        z[1..n].copy_from_slice(&self.y.z2);
+        let zn = norm_lanes(&z[..n]);
+        let sn = norm_lanes(s);
         for l in 0..W {
             if !self.alive[l] {
                 continue;
             }
             let ul: [f64; M] = core::array::from_fn(|i| u[i].0[l]);
-            let sl: [f64; M] = core::array::from_fn(|i| s[i].0[l]);
             if ul.iter().any(|x| !x.is_finite()) {
                 self.fault[l] = Some(LaneFault::NonFinite { t });
                 self.end[l] = (t, steps, evals, self.y);
@@ -523,8 +527,7 @@ impl<const W: usize, const M: usize> ChunkState<W, M> {
                 self.all_alive = false;
                 continue;
             }
-            let (z, w) = self.y.lane(l);
-            self.acc[l].push(t, &z[..n], &ul, &sl, w[M]);
+            self.acc[l].push(t, zn.0[l], &ul, sn.0[l], self.y.kp.0[l]);
         }
         self.live = self.alive.iter().any(|&x| x);
     }

@@ -143,10 +143,16 @@ impl MetricsAccumulator {
 
     /// Takes one grid row `(t, z, u, s, w)` (u of length m).
     pub fn push(&mut self, t: f64, z: &[f64], u: &[f64], s: &[f64], w: &[f64]) {
+        self.push_norms(t, norm(z), norm(s), u, w);
+    }
+
+    /// [`MetricsAccumulator::push`] of a row whose norms are already known: `zn = ‖z‖` and
+    /// `sn = ‖s‖` as [`smc_core::norm`] computes them (a caller that evaluates them for many
+    /// rows at once, e.g. in SIMD lanes with the same operations per lane, passes them here;
+    /// other norms give other metrics).
+    pub fn push_norms(&mut self, t: f64, zn: f64, sn: f64, u: &[f64], w: &[f64]) {
         debug_assert_eq!(u.len(), self.m);
         let k = self.len;
-        let zn = norm(z);
-        let sn = norm(s);
         if k == 0 {
             self.t0 = t;
         }
