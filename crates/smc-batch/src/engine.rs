@@ -7,8 +7,8 @@ use pulp::{Arch, Simd, WithSimd};
 use smc_sim::{RunCounters, SimOptions, ValidOptions};
 
 use crate::kernel::{Ctl, DuffingLanes, LanePlant, LorenzLanes, Pow, SPow, TimeScale, K, Y};
-use crate::lane::L;
-use crate::metrics::{norm_lanes, Acc};
+use crate::lane::{norm_lanes, L};
+use crate::metrics::Acc;
 use crate::{
     BatchError, Design, Horizon, LaneFault, LaneMath, LaneResult, LaneStatus, PlantParams,
     Trajectory, Uncertainty,

@@ -285,9 +285,31 @@ impl<const W: usize> Mask<W> {
     }
 }
 
+/// `smc_core::norm` of the vectors `v[0][l], v[1][l], ...` in every lane `l` at once, with its
+/// operations per lane: the max-scaled sum of squares (the scale the largest `|x|`, skipping
+/// NaN as its `a > scale` test does), and the scale itself where it is 0 or not finite.
+#[inline(always)]
+pub(crate) fn norm_lanes<const W: usize>(v: &[L<W>]) -> L<W> {
+    let zero = L::splat(0.0);
+    let mut scale = zero;
+    for x in v {
+        let a = x.abs();
+        scale = a.gt(scale).select(a, scale);
+    }
+    let mut acc = zero;
+    for &x in v {
+        let y = x / scale;
+        acc = acc + y * y;
+    }
+    let r = scale * acc.sqrt();
+    // r where the scale is nonzero and finite; the scale itself where `scale == 0 ||
+    // !scale.is_finite()` (NaN never becomes the scale: `a > scale` is false for it)
+    scale.ne(zero).and(scale.finite()).select(r, scale)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::L;
+    use super::{norm_lanes, L};
 
     /// Distance in units in the last place between two finite doubles of the same sign region.
     fn ulps(a: f64, b: f64) -> u64 {
@@ -373,5 +395,63 @@ mod tests {
         assert_eq!(s.0[0], 1e300f64.sin());
         assert_eq!(c.0[3], (-7e5f64).cos());
         assert!(s.0[1].is_nan() && c.0[1].is_nan() && s.0[2].is_nan() && c.0[2].is_nan());
+    }
+
+    #[test]
+    fn lane_norms_equal_smc_core_norm_bit_for_bit() {
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.5,
+            1e-310,
+            5e-324,
+            1e300,
+            -1.7e308,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            0.1,
+        ];
+        let n = specials.len();
+        // every triple of special values (lanes 0..3 hold consecutive triples), and pairs
+        let mut cases3 = Vec::new();
+        for a in 0..n {
+            for b in 0..n {
+                for c in 0..n {
+                    cases3.push([specials[a], specials[b], specials[c]]);
+                }
+            }
+        }
+        for chunk in cases3.chunks(4) {
+            let mut v = [L([0.0; 4]); 3];
+            for (l, case) in chunk.iter().enumerate() {
+                for i in 0..3 {
+                    v[i].0[l] = case[i];
+                }
+            }
+            let got = norm_lanes(&v);
+            for (l, case) in chunk.iter().enumerate() {
+                let want = smc_core::norm(case);
+                assert_eq!(
+                    got.0[l].to_bits(),
+                    want.to_bits(),
+                    "{case:?}: {} vs {want}",
+                    got.0[l]
+                );
+            }
+        }
+        for a in 0..n {
+            let mut v = [L([0.0; 4]); 2];
+            for l in 0..4 {
+                v[0].0[l] = specials[a];
+                v[1].0[l] = specials[(a + 3 * l + 1) % n];
+            }
+            let got = norm_lanes(&v);
+            for l in 0..4 {
+                let want = smc_core::norm(&[v[0].0[l], v[1].0[l]]);
+                assert_eq!(got.0[l].to_bits(), want.to_bits(), "lane {l}");
+            }
+        }
     }
 }
