@@ -8,7 +8,7 @@ use smc_sim::{RunCounters, SimOptions, ValidOptions};
 
 use crate::kernel::{Ctl, DuffingLanes, LanePlant, LorenzLanes, Pow, SPow, TimeScale, K, Y};
 use crate::lane::{norm_lanes, L};
-use crate::metrics::Acc;
+use crate::metrics::{Acc, LaneAcc};
 use crate::{
     BatchError, Design, Horizon, LaneFault, LaneMath, LaneResult, LaneStatus, PlantParams,
     Trajectory, Uncertainty,
@@ -495,7 +495,11 @@ struct ChunkState<const W: usize, const M: usize> {
     y0: Y<W, M>,
     alive: [bool; W],
     setup: [Option<String>; W],
-    acc: [Acc<M>; W],
+    /// Every lane's metrics so far (a failed lane's keep receiving samples of its masked
+    /// stand-in state; its figures are those kept in `frozen`).
+    acc: LaneAcc<W, M>,
+    /// A failed lane's metrics as they stood when it failed.
+    frozen: [Option<Acc<M>>; W],
     fault: [Option<LaneFault>; W],
     end: [(f64, u64, u64, Y<W, M>); W],
     /// Some lane still runs.
@@ -505,31 +509,40 @@ struct ChunkState<const W: usize, const M: usize> {
 }
 
 impl<const W: usize, const M: usize> ChunkState<W, M> {
+    /// Lane `l` fails with `fault`; `end` = (time, steps, evaluations, state) it reports. Its
+    /// metrics stop here.
+    fn fail(&mut self, l: usize, fault: LaneFault, end: (f64, u64, u64, Y<W, M>)) {
+        self.frozen[l] = Some(self.acc.lane(l));
+        self.fault[l] = Some(fault);
+        self.end[l] = end;
+        self.alive[l] = false;
+        self.all_alive = false;
+    }
+
     /// The grid sample at `t` of every running lane (`n` = state dimension) from the
     /// controller's `u` and `s` at the chunk's state: a lane whose `u` is not finite fails
     /// there (state and counters as they stand), the others push `(t, z, u, s, κ̂)`.
-    #[inline(never)]
+    #[inline(always)]
     fn sample(&mut self, n: usize, u: &[L<W>; M], s: &[L<W>; M], t: f64, steps: u64, evals: u64) {
-        // ‖z‖ and ‖s‖ of every lane at once
+        let mut fin = u[0].finite();
+        for ui in &u[1..] {
+            fin = fin.and(ui.finite());
+        }
+        if !fin.all() {
+            for l in 0..W {
+                if self.alive[l] && !fin.get(l) {
+                    self.fail(l, LaneFault::NonFinite { t }, (t, steps, evals, self.y));
+                }
+            }
+            self.live = self.alive.iter().any(|&x| x);
+        }
+        // ‖z‖ and ‖s‖ of every lane at once, and the sample into every lane's metrics (a
+        // failed lane's figures are kept apart)
         let mut z = [self.y.z1; 4];
         z[1..n].copy_from_slice(&self.y.z2);
         let zn = norm_lanes(&z[..n]);
         let sn = norm_lanes(s);
-        for l in 0..W {
-            if !self.alive[l] {
-                continue;
-            }
-            let ul: [f64; M] = core::array::from_fn(|i| u[i].0[l]);
-            if ul.iter().any(|x| !x.is_finite()) {
-                self.fault[l] = Some(LaneFault::NonFinite { t });
-                self.end[l] = (t, steps, evals, self.y);
-                self.alive[l] = false;
-                self.all_alive = false;
-                continue;
-            }
-            self.acc[l].push(t, zn.0[l], &ul, sn.0[l], self.y.kp.0[l]);
-        }
-        self.live = self.alive.iter().any(|&x| x);
+        self.acc.push(t, zn, u, sn, self.y.kp);
     }
 }
 
@@ -582,7 +595,8 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                 y0: y,
                 alive,
                 setup,
-                acc: core::array::from_fn(|_| Acc::new(hz.reach_eps, &hz.extra_eps)),
+                acc: LaneAcc::new(hz.reach_eps, &hz.extra_eps),
+                frozen: core::array::from_fn(|_| None),
                 fault: core::array::from_fn(|_| None),
                 end: [(hz.t0, 0, 0, y); W],
                 live: alive.iter().any(|&x| x),
@@ -722,10 +736,8 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                     c.y = v;
                     for l in 0..W {
                         if c.alive[l] && !ok.get(l) {
-                            c.fault[l] = Some(LaneFault::NonFinite { t: t_prev });
-                            c.end[l] = (t_prev, steps, evals, y_prev);
-                            c.alive[l] = false;
-                            c.all_alive = false;
+                            let end = (t_prev, steps, evals, y_prev);
+                            c.fail(l, LaneFault::NonFinite { t: t_prev }, end);
                         }
                     }
                 }
@@ -741,9 +753,7 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                     let y_prev = if t >= target { c.y } else { hot[ci].tmp };
                     for l in 0..W {
                         if c.alive[l] {
-                            c.fault[l] = Some(LaneFault::StepUnderflow { t });
-                            c.end[l] = (t, steps, evals, y_prev);
-                            c.alive[l] = false;
+                            c.fail(l, LaneFault::StepUnderflow { t }, (t, steps, evals, y_prev));
                         }
                     }
                     c.live = false;
@@ -778,9 +788,8 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                         let (z, _) = c.y.lane(l);
                         let zn = smc_core::norm(&z[..n]);
                         if zn > bound {
-                            c.fault[l] = Some(LaneFault::Diverged { t, norm: zn });
-                            c.end[l] = (t, steps, evals, c.y);
-                            c.alive[l] = false;
+                            let end = (t, steps, evals, c.y);
+                            c.fail(l, LaneFault::Diverged { t, norm: zn }, end);
                             let (z0, w0) = c.y0.lane(l);
                             c.y.set_lane(l, &z0, &w0);
                         }
@@ -817,7 +826,8 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                     rejected_steps: 0,
                     wall_seconds: wall,
                 };
-                let (metrics, extra_convergence) = c.acc[l].finish(hz.reach_eps, cn);
+                let acc = c.frozen[l].take().unwrap_or_else(|| c.acc.lane(l));
+                let (metrics, extra_convergence) = acc.finish(hz.reach_eps, cn);
                 let (z, w) = yl.lane(l);
                 Some(LaneResult {
                     status,

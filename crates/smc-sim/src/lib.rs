@@ -56,7 +56,7 @@ pub use options::{Mode, SimOptions, ValidOptions};
 pub use record::{Record, Sample};
 pub use sim::{simulate, Flow, SimOutcome, Simulation, StopReason};
 pub use sliding::{EventKind, FilippovOptions, SlidingEvent, SlidingSummary};
-pub use stream::MetricsAccumulator;
+pub use stream::{AccumulatorState, MetricsAccumulator};
 
 /// Re-export of the integrator crate, so users of the simulator can name steppers without a
 /// second dependency.

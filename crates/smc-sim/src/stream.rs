@@ -10,6 +10,7 @@
 
 use smc_core::norm;
 
+use crate::error::ConfigError;
 use crate::metrics::{Metrics, RunCounters, SettleTime};
 
 /// The start of the current below-ε tail of one norm (the streaming [`SettleTime::compute`]).
@@ -56,6 +57,59 @@ impl Tail {
 /// streaming sums equal the ones over a stored record bit for bit).
 fn sum_zero() -> f64 {
     core::iter::empty::<f64>().sum()
+}
+
+/// Everything a [`MetricsAccumulator`] has accumulated, field by field
+/// ([`MetricsAccumulator::state`], [`MetricsAccumulator::set_state`]): for an engine that
+/// accumulates many runs at once in a layout of its own (`smc-batch` keeps them in SIMD lanes,
+/// with the operations of [`MetricsAccumulator::push_norms`] per lane) and hands each run back
+/// to an accumulator for [`MetricsAccumulator::finish`], so that the figures are still made by
+/// one implementation. A "tail" is the (row index, time) of the first row of the current run of
+/// rows whose norm is below that tail's ε, `None` when the last row is not below it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AccumulatorState {
+    /// Rows seen.
+    pub len: usize,
+    /// Time of the first row (0 before it).
+    pub t0: f64,
+    /// Time of the last row.
+    pub t_prev: f64,
+    /// ‖z‖ of the last row.
+    pub z_prev: f64,
+    /// ‖z‖² of the last row.
+    pub zsq_prev: f64,
+    /// (t − t0)‖z‖ of the last row.
+    pub tz_prev: f64,
+    /// ‖u‖² of the last row (the sum of squares from `Iterator::sum`'s initial value).
+    pub usq_prev: f64,
+    /// u of the last row (m entries).
+    pub u_prev: Vec<f64>,
+    /// The trapezoid sum of ‖z‖ (IAE).
+    pub iae: f64,
+    /// The trapezoid sum of ‖z‖² (ISE).
+    pub ise: f64,
+    /// The trapezoid sum of (t − t0)‖z‖ (ITAE).
+    pub itae: f64,
+    /// The trapezoid sum of ‖u‖² (control energy).
+    pub energy: f64,
+    /// max |u_i| so far (m entries).
+    pub max_abs_u: Vec<f64>,
+    /// Σ |Δu_i| so far (m entries).
+    pub total_variation_u: Vec<f64>,
+    /// κ̂ of the last row, if the memory has it.
+    pub final_kappa_hat: Option<f64>,
+    /// Tail of ‖s‖ at `reach_eps`.
+    pub reaching: Option<(usize, f64)>,
+    /// Tail of ‖z‖ at 1e-2.
+    pub conv_1e2: Option<(usize, f64)>,
+    /// Tail of ‖z‖ at 1e-3.
+    pub conv_1e3: Option<(usize, f64)>,
+    /// Tails of ‖s‖ at each ε of the accumulator's `eps_list`.
+    pub reaching_list: Vec<Option<(usize, f64)>>,
+    /// Tails of ‖z‖ at each ε of the accumulator's `eps_list`.
+    pub convergence_list: Vec<Option<(usize, f64)>>,
+    /// Tails of ‖z‖ at each ε of the accumulator's `extra_z_eps`.
+    pub extra: Vec<Option<(usize, f64)>>,
 }
 
 /// The figures of [`Metrics`] accumulated one grid point at a time (module docs).
@@ -193,6 +247,114 @@ impl MetricsAccumulator {
         self.tz_prev = tz;
         self.usq_prev = usq;
         self.len = k + 1;
+    }
+
+    /// What has been accumulated so far ([`AccumulatorState`]).
+    pub fn state(&self) -> AccumulatorState {
+        let starts = |v: &[Tail]| v.iter().map(|x| x.start).collect();
+        AccumulatorState {
+            len: self.len,
+            t0: self.t0,
+            t_prev: self.t_prev,
+            z_prev: self.z_prev,
+            zsq_prev: self.zsq_prev,
+            tz_prev: self.tz_prev,
+            usq_prev: self.usq_prev,
+            u_prev: self.u_prev.clone(),
+            iae: self.iae,
+            ise: self.ise,
+            itae: self.itae,
+            energy: self.energy,
+            max_abs_u: self.max_abs_u.clone(),
+            total_variation_u: self.total_variation_u.clone(),
+            final_kappa_hat: self.final_kappa_hat,
+            reaching: self.reaching.start,
+            conv_1e2: self.conv_1e2.start,
+            conv_1e3: self.conv_1e3.start,
+            reaching_list: starts(&self.reaching_list),
+            convergence_list: starts(&self.convergence_list),
+            extra: starts(&self.extra),
+        }
+    }
+
+    /// Replaces what has been accumulated by `s` (the thresholds, m and the κ̂ index stay those
+    /// of [`MetricsAccumulator::new`]): the accumulator then continues, or finishes, as if it had
+    /// seen the rows that produced `s`.
+    ///
+    /// # Errors
+    /// [`ConfigError::DimensionMismatch`] when a vector of `s` does not have this accumulator's
+    /// length (m inputs, one tail per threshold), or a tail starts at or beyond `s.len`.
+    pub fn set_state(&mut self, s: &AccumulatorState) -> Result<(), ConfigError> {
+        let check = |what: &'static str, expected: usize, got: usize| {
+            if expected == got {
+                Ok(())
+            } else {
+                Err(ConfigError::DimensionMismatch {
+                    what,
+                    expected,
+                    got,
+                })
+            }
+        };
+        check("accumulator state u_prev", self.m, s.u_prev.len())?;
+        check("accumulator state max_abs_u", self.m, s.max_abs_u.len())?;
+        check(
+            "accumulator state total_variation_u",
+            self.m,
+            s.total_variation_u.len(),
+        )?;
+        check(
+            "accumulator state reaching_list",
+            self.reaching_list.len(),
+            s.reaching_list.len(),
+        )?;
+        check(
+            "accumulator state convergence_list",
+            self.convergence_list.len(),
+            s.convergence_list.len(),
+        )?;
+        check("accumulator state extra", self.extra.len(), s.extra.len())?;
+        let tails = [s.reaching, s.conv_1e2, s.conv_1e3]
+            .into_iter()
+            .chain(s.reaching_list.iter().copied())
+            .chain(s.convergence_list.iter().copied())
+            .chain(s.extra.iter().copied());
+        for (k, _) in tails.flatten() {
+            if k >= s.len {
+                return Err(ConfigError::DimensionMismatch {
+                    what: "accumulator state tail start (a row index below len)",
+                    expected: s.len,
+                    got: k,
+                });
+            }
+        }
+        self.len = s.len;
+        self.t0 = s.t0;
+        self.t_prev = s.t_prev;
+        self.z_prev = s.z_prev;
+        self.zsq_prev = s.zsq_prev;
+        self.tz_prev = s.tz_prev;
+        self.usq_prev = s.usq_prev;
+        self.u_prev.clone_from(&s.u_prev);
+        self.iae = s.iae;
+        self.ise = s.ise;
+        self.itae = s.itae;
+        self.energy = s.energy;
+        self.max_abs_u.clone_from(&s.max_abs_u);
+        self.total_variation_u.clone_from(&s.total_variation_u);
+        self.final_kappa_hat = s.final_kappa_hat;
+        self.reaching.start = s.reaching;
+        self.conv_1e2.start = s.conv_1e2;
+        self.conv_1e3.start = s.conv_1e3;
+        let set = |v: &mut [Tail], from: &[Option<(usize, f64)>]| {
+            for (t, f) in v.iter_mut().zip(from) {
+                t.start = *f;
+            }
+        };
+        set(&mut self.reaching_list, &s.reaching_list);
+        set(&mut self.convergence_list, &s.convergence_list);
+        set(&mut self.extra, &s.extra);
+        Ok(())
     }
 
     /// The metrics of the rows seen (equal to [`Metrics::from_record_with_eps`] on a record of

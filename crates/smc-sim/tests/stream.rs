@@ -191,3 +191,44 @@ fn whole_runs_match_the_recorded_ones() {
         assert!(extra[0].time.is_some());
     }
 }
+
+/// `state` / `set_state`: a fresh accumulator given another's state continues and finishes as
+/// that one does (after every row count, then with further rows on both); states of the wrong
+/// shape are refused, not applied.
+#[test]
+fn a_state_handed_to_a_fresh_accumulator_continues_as_the_original() {
+    let extra = [0.3];
+    let mk = || MetricsAccumulator::new(2, Some(1), 0.05, &SETTLE_EPS, &extra);
+    let mut a = mk();
+    let rows: Vec<(f64, f64, f64, [f64; 2])> = (0..60)
+        .map(|i| {
+            let x = i as f64;
+            let zn = 0.5 * (1.0 + (0.7 * x).cos()) * (-0.05 * x).exp();
+            (0.1 * x, zn, 0.3 * zn * (1.3 * x).sin().abs(), [x.sin(), -x.cos()])
+        })
+        .collect();
+    for (i, &(t, zn, sn, u)) in rows.iter().enumerate() {
+        let mut b = mk();
+        b.set_state(&a.state()).unwrap();
+        assert_eq!(b.state(), a.state(), "row {i}");
+        let c = RunCounters::default();
+        assert_eq!(bits(&a.finish(c).0), bits(&b.finish(c).0), "row {i}");
+        assert_eq!(format!("{:?}", a.finish(c).1), format!("{:?}", b.finish(c).1));
+        a.push_norms(t, zn, sn, &u, &[0.0, 1.0 + t]);
+        b.push_norms(t, zn, sn, &u, &[0.0, 1.0 + t]);
+        assert_eq!(bits(&a.finish(c).0), bits(&b.finish(c).0), "row {i} pushed");
+    }
+    let good = a.state();
+    let mut b = mk();
+    let mut s = good.clone();
+    s.u_prev.push(0.0);
+    assert!(b.set_state(&s).is_err());
+    let mut s = good.clone();
+    s.extra.clear();
+    assert!(b.set_state(&s).is_err());
+    let mut s = good.clone();
+    s.reaching = Some((s.len, 1.0));
+    assert!(b.set_state(&s).is_err());
+    // nothing of a refused state was applied
+    assert_eq!(b.state(), mk().state());
+}
