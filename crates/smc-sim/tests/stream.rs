@@ -204,7 +204,12 @@ fn a_state_handed_to_a_fresh_accumulator_continues_as_the_original() {
         .map(|i| {
             let x = i as f64;
             let zn = 0.5 * (1.0 + (0.7 * x).cos()) * (-0.05 * x).exp();
-            (0.1 * x, zn, 0.3 * zn * (1.3 * x).sin().abs(), [x.sin(), -x.cos()])
+            (
+                0.1 * x,
+                zn,
+                0.3 * zn * (1.3 * x).sin().abs(),
+                [x.sin(), -x.cos()],
+            )
         })
         .collect();
     for (i, &(t, zn, sn, u)) in rows.iter().enumerate() {
@@ -213,7 +218,10 @@ fn a_state_handed_to_a_fresh_accumulator_continues_as_the_original() {
         assert_eq!(b.state(), a.state(), "row {i}");
         let c = RunCounters::default();
         assert_eq!(bits(&a.finish(c).0), bits(&b.finish(c).0), "row {i}");
-        assert_eq!(format!("{:?}", a.finish(c).1), format!("{:?}", b.finish(c).1));
+        assert_eq!(
+            format!("{:?}", a.finish(c).1),
+            format!("{:?}", b.finish(c).1)
+        );
         a.push_norms(t, zn, sn, &u, &[0.0, 1.0 + t]);
         b.push_norms(t, zn, sn, &u, &[0.0, 1.0 + t]);
         assert_eq!(bits(&a.finish(c).0), bits(&b.finish(c).0), "row {i} pushed");
