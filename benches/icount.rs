@@ -9,7 +9,7 @@
 //! Kernels: `baseline`, `baseline_sqrt` (the same with `1/√√|z1|` for the power), `lorenz_fixed`,
 //! `lorenz_fixed_libm` (the library forced to `powf`), `*_latency` variants of these four (each
 //! step waits for the previous u), `lorenz_fixed_handmodel`, `lorenz_dyn`, `duffing_fixed`, `duffing_dyn`,
-//! `n12_fixed`, `n12_dyn`, `rk4_lorenz`, `rk4_lorenz_libm`, `rk4_lorenz_handplant` (library loop over a hand-written plant), `rk4_baseline` (the hand-written closed loop), `rk4_baseline_sqrt`, `lanes_poly`, `lanes_libm`, `lanes_w4_poly`, `lanes_w16_poly` (`smc::batch::run_with` over the 1024 trajectories of `benches/lanes.rs` for `iters` RK4 steps: divide by 1024 for a trajectory-step), `none`; and `export_lorenz 0 PATH` (CSV of our Lorenz
+//! `n12_fixed`, `n12_dyn`, `rk4_lorenz`, `rk4_lorenz_libm`, `rk4_lorenz_handplant` (library loop over a hand-written plant), `rk4_baseline` (the hand-written closed loop), `rk4_baseline_sqrt`, `lanes_poly`, `lanes_libm`, `lanes_fast`, `lanes_w4_poly`, `lanes_w16_poly` (`smc::batch::run_with` over the 1024 trajectories of `benches/lanes.rs` for `iters` RK4 steps: divide by 1024 for a trajectory-step), `none`; and `export_lorenz 0 PATH` (CSV of our Lorenz
 //! closed loop for `benches/python/`).
 
 mod common;
@@ -206,11 +206,13 @@ fn main() {
             println!("wrote {} rows to {path}", o.record.len());
             o.metrics.wall_seconds
         }
-        "lanes_poly" | "lanes_libm" | "lanes_w4_poly" | "lanes_w16_poly" => {
+        "lanes_poly" | "lanes_libm" | "lanes_fast" | "lanes_w4_poly" | "lanes_w16_poly" => {
             // `iters` RK4 steps of the lanes benchmark's batch (LANES_N trajectories):
             // instructions per trajectory-step = ΔIr / (Δiters · LANES_N)
             let math = if kernel.ends_with("libm") {
                 smc::batch::LaneMath::Libm
+            } else if kernel.ends_with("fast") {
+                smc::batch::LaneMath::Fast
             } else {
                 smc::batch::LaneMath::Polynomial
             };

@@ -12,7 +12,10 @@
 //!   4, 8 or the host's width; setup, output-grid metrics and fault checks included);
 //! * `lane_engine_auto_poly`: the same with `LaneMath::Polynomial` (the uncertainty's per-lane
 //!   `cos z1` in the vector registers instead of one libm call per lane; not the scalar bits);
-//! * `lane_engine_auto_2threads`, `lane_engine_auto_poly_2threads`: the batch in two halves on
+//! * `lane_engine_auto_fast`: the same with `LaneMath::Fast` (the polynomial and fused
+//!   multiply–adds; left out, with a message, on a host without them);
+//! * `lane_engine_auto_2threads`, `lane_engine_auto_poly_2threads`,
+//!   `lane_engine_auto_fast_2threads`: the batch in two halves on
 //!   two threads (for the comparison with the Python tools given the same two cores).
 //!
 //! Criterion's "thrpt" is trajectory-steps per second; ns per trajectory-step = 1e9 / thrpt.
@@ -106,6 +109,10 @@ fn lanes(c: &mut Criterion) {
             }
         })
     });
+    let fast = smc::batch::hardware_fma();
+    if !fast {
+        println!("lane_engine_auto_fast*: left out, this host has no hardware fused multiply-add");
+    }
     for (name, w, math) in [
         ("lane_engine_w4", Some(4), LaneMath::Libm),
         ("lane_engine_w8", Some(8), LaneMath::Libm),
@@ -114,7 +121,11 @@ fn lanes(c: &mut Criterion) {
         ("lane_engine_w4_poly", Some(4), LaneMath::Polynomial),
         ("lane_engine_w8_poly", Some(8), LaneMath::Polynomial),
         ("lane_engine_w16_poly", Some(16), LaneMath::Polynomial),
+        ("lane_engine_auto_fast", None, LaneMath::Fast),
     ] {
+        if math == LaneMath::Fast && !fast {
+            continue;
+        }
         g.bench_function(name, |b| {
             b.iter(|| black_box(smc::batch::run_with(&d, &trajs, &hz, w, math).unwrap()))
         });
@@ -124,7 +135,11 @@ fn lanes(c: &mut Criterion) {
     for (name, math) in [
         ("lane_engine_auto_2threads", LaneMath::Libm),
         ("lane_engine_auto_poly_2threads", LaneMath::Polynomial),
+        ("lane_engine_auto_fast_2threads", LaneMath::Fast),
     ] {
+        if math == LaneMath::Fast && !fast {
+            continue;
+        }
         g.bench_function(name, |b| {
             b.iter(|| {
                 let (lo, hi) = trajs.split_at(N / 2);

@@ -29,6 +29,23 @@ pub fn lane_width() -> usize {
     Arch::new().dispatch(Q)
 }
 
+/// Whether this host has the hardware fused multiply–add that [`LaneMath::Fast`] needs:
+/// AVX2 and FMA on x86-64 (pulp's V3 level), always on aarch64, never elsewhere.
+pub fn hardware_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        pulp::x86::V3::try_new().is_some()
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        true
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        false
+    }
+}
+
 fn auto_width<S: Simd>() -> usize {
     if S::F64_LANES >= 4 {
         2 * S::F64_LANES.min(4)
@@ -85,8 +102,30 @@ pub fn run_with(
             )));
         }
     }
+    if math == LaneMath::Fast {
+        if let Some(w @ (2 | 16)) = width {
+            return Err(BatchError::Unsupported(format!(
+                "group width {w} with LaneMath::Fast (4 or 8)"
+            )));
+        }
+        if !hardware_fma() {
+            return Err(BatchError::Unsupported(
+                "LaneMath::Fast on a host without a hardware fused multiply-add (use LaneMath::Polynomial)"
+                    .into(),
+            ));
+        }
+    }
     let prep = Prepared::new(design, trajs, horizon, math)?;
-    Ok(Arch::new().dispatch(Job { p: &prep, width }))
+    let job = Job { p: &prep, width };
+    if math == LaneMath::Fast {
+        if let Some(r) = dispatch_fast(job) {
+            return Ok(r);
+        }
+        return Err(BatchError::Unsupported(
+            "LaneMath::Fast: no fused multiply-add instruction set".into(),
+        ));
+    }
+    Ok(Arch::new().dispatch(job))
 }
 
 /// Checked inputs.
@@ -276,7 +315,7 @@ impl<'a> Prepared<'a> {
             same_model,
             unc,
             ts: self.time_scale(idx),
-            poly: self.math == LaneMath::Polynomial,
+            poly: self.math != LaneMath::Libm,
         })
     }
 
@@ -327,7 +366,7 @@ impl<'a> Prepared<'a> {
             omega_uniform,
             unc,
             ts: self.time_scale(idx),
-            poly: self.math == LaneMath::Polynomial,
+            poly: self.math != LaneMath::Libm,
         })
     }
 
@@ -361,11 +400,44 @@ impl WithSimd for Job<'_, '_> {
     #[inline(always)]
     fn with_simd<S: Simd>(self, _: S) -> Vec<LaneResult> {
         match self.width.unwrap_or_else(auto_width::<S>) {
-            2 => all_groups::<2>(self.p),
-            4 => all_groups::<4>(self.p),
-            16 => all_groups::<16>(self.p),
-            _ => all_groups::<8>(self.p),
+            2 => all_groups::<2, false>(self.p),
+            4 => all_groups::<4, false>(self.p),
+            16 => all_groups::<16, false>(self.p),
+            _ => all_groups::<8, false>(self.p),
         }
+    }
+}
+
+/// [`Job`] with fused multiply–adds ([`LaneMath::Fast`]): instantiated only for the
+/// instruction sets that have them ([`dispatch_fast`]) and the widths 4 and 8.
+struct FastJob<'a, 'b>(Job<'a, 'b>);
+
+impl WithSimd for FastJob<'_, '_> {
+    type Output = Vec<LaneResult>;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> Vec<LaneResult> {
+        match self.0.width.unwrap_or_else(auto_width::<S>) {
+            4 => all_groups::<4, true>(self.0.p),
+            _ => all_groups::<8, true>(self.0.p),
+        }
+    }
+}
+
+/// Runs `job` with fused multiply–adds where the host has them in hardware: AVX2 + FMA (pulp's
+/// V3) on x86-64, every level on aarch64 (its base instruction set has them); None elsewhere.
+fn dispatch_fast(job: Job<'_, '_>) -> Option<Vec<LaneResult>> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        pulp::x86::V3::try_new().map(|s| Simd::vectorize(s, FastJob(job)))
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        Some(Arch::new().dispatch(FastJob(job)))
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        let _ = job;
+        None
     }
 }
 
@@ -374,7 +446,7 @@ impl WithSimd for Job<'_, '_> {
 const BLOCK_TRAJECTORIES: usize = 128;
 
 #[inline(always)]
-fn all_groups<const W: usize>(p: &Prepared<'_>) -> Vec<LaneResult> {
+fn all_groups<const W: usize, const F: bool>(p: &Prepared<'_>) -> Vec<LaneResult> {
     let k = p.trajs.len();
     let mut out: Vec<Option<LaneResult>> = vec![None; k];
     let per_block = (BLOCK_TRAJECTORIES / W).max(1) * W;
@@ -383,10 +455,10 @@ fn all_groups<const W: usize>(p: &Prepared<'_>) -> Vec<LaneResult> {
         let block_end = (start + per_block).min(k);
         match p.design.nominal {
             PlantParams::Lorenz(_) => {
-                run_block::<W, 2, _>(p, start, block_end, &mut out, |idx| p.lorenz::<W>(idx))
+                run_block::<W, 2, _, F>(p, start, block_end, &mut out, |idx| p.lorenz::<W>(idx))
             }
             PlantParams::Duffing(_) => {
-                run_block::<W, 1, _>(p, start, block_end, &mut out, |idx| p.duffing::<W>(idx))
+                run_block::<W, 1, _, F>(p, start, block_end, &mut out, |idx| p.duffing::<W>(idx))
             }
         }
         start = block_end;
@@ -401,7 +473,7 @@ fn all_groups<const W: usize>(p: &Prepared<'_>) -> Vec<LaneResult> {
 /// chunk's first trajectory), runs them as one block and stores their results in `out`. A chunk
 /// that cannot be assembled (mixed uncertainty kinds) fails its lanes and leaves the others.
 #[inline(always)]
-fn run_block<const W: usize, const M: usize, P: LanePlant<W, M>>(
+fn run_block<const W: usize, const M: usize, P: LanePlant<W, M>, const F: bool>(
     p: &Prepared<'_>,
     start: usize,
     end: usize,
@@ -433,7 +505,7 @@ fn run_block<const W: usize, const M: usize, P: LanePlant<W, M>>(
     // the shared parameters and constants stay in memory, opaque to the optimiser (see
     // `kernel::K`): each is an operand of the instruction that uses it
     let ctl = std::hint::black_box(p.ctl::<W, M>());
-    let k = std::hint::black_box(K::<W>::new());
+    let k = std::hint::black_box(K::<W, F>::new());
     for (spec, rs) in chunks.iter().zip(block(p, &ctl, &k, &chunks)) {
         for (l, r) in rs.into_iter().enumerate() {
             if let Some(r) = r {
@@ -552,10 +624,10 @@ impl<const W: usize, const M: usize> ChunkState<W, M> {
 /// which the processor may overlap; the time terms are shared between them); per lane, the
 /// operations and their order are exactly those of one group stepped alone.
 #[inline(always)]
-fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
+fn block<const W: usize, const M: usize, P: LanePlant<W, M>, const F: bool>(
     p: &Prepared<'_>,
     ctl: &Ctl<W, M>,
-    k: &K<W>,
+    k: &K<W, F>,
     chunks: &[ChunkSpec<W, M, P>],
 ) -> Vec<[Option<LaneResult>; W]> {
     let started = Instant::now();
@@ -706,10 +778,10 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                             h.fin1 = kv.finite_sum();
                             h.sum = kv;
                         } else {
-                            h.sum = h.sum.axpy(sum_w[s], &kv);
+                            h.sum = h.sum.axpy::<F>(sum_w[s], &kv);
                         }
                         if s < 3 {
-                            h.tmp = c.y.axpy(next_a[s], &kv);
+                            h.tmp = c.y.axpy::<F>(next_a[s], &kv);
                         }
                     }
                     pending = false;
@@ -719,7 +791,7 @@ fn block<const W: usize, const M: usize, P: LanePlant<W, M>>(
                     if !c.live {
                         continue;
                     }
-                    let v = c.y.axpy(hh / 6.0, &h.sum);
+                    let v = c.y.axpy::<F>(hh / 6.0, &h.sum);
                     // zero in the lanes where k1 and the new state are finite, NaN elsewhere
                     let fin = h.fin1 + v.finite_sum();
                     if keep {
@@ -857,11 +929,11 @@ struct Stage<const W: usize, const M: usize> {
 
 /// The time terms of `plant` at `t`, reused from `cache` when it holds those of the same class.
 #[inline(always)]
-fn time_terms<const W: usize, const M: usize, P: LanePlant<W, M>>(
+fn time_terms<const W: usize, const M: usize, P: LanePlant<W, M>, const F: bool>(
     cache: &mut Option<(usize, P::Tt)>,
     class: usize,
     plant: &P,
-    k: &K<W>,
+    k: &K<W, F>,
     t: f64,
 ) -> P::Tt {
     match *cache {

@@ -70,16 +70,16 @@ pub(crate) struct Y<const W: usize, const M: usize> {
 }
 
 impl<const W: usize, const M: usize> Y<W, M> {
-    /// `y + a k` component-wise (`yi + a * ki`, as `smc_integrate::Rk4`).
+    /// `y + a k` component-wise (`yi + a * ki`, as `smc_integrate::Rk4`; fused with `F`).
     #[inline(always)]
-    pub fn axpy(&self, a: f64, k: &Self) -> Self {
+    pub fn axpy<const F: bool>(&self, a: f64, k: &Self) -> Self {
         let a = L::splat(a);
         let mut r = *self;
-        r.z1 = self.z1 + a * k.z1;
-        r.kp = self.kp + a * k.kp;
+        r.z1 = a.mad::<F>(k.z1, self.z1);
+        r.kp = a.mad::<F>(k.kp, self.kp);
         for j in 0..M {
-            r.z2[j] = self.z2[j] + a * k.z2[j];
-            r.sg[j] = self.sg[j] + a * k.sg[j];
+            r.z2[j] = a.mad::<F>(k.z2[j], self.z2[j]);
+            r.sg[j] = a.mad::<F>(k.sg[j], self.sg[j]);
         }
         r
     }
@@ -128,7 +128,7 @@ impl<const W: usize, const M: usize> Y<W, M> {
 /// costs an instruction per use and registers the stage body does not have. The same numbers
 /// as `L::splat` of them: the same bits.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct K<const W: usize> {
+pub(crate) struct K<const W: usize, const F: bool> {
     pub one: L<W>,
     pub m_one: L<W>,
     pub half: L<W>,
@@ -138,7 +138,7 @@ pub(crate) struct K<const W: usize> {
     pub poly: PolyK<W>,
 }
 
-impl<const W: usize> K<W> {
+impl<const W: usize, const F: bool> K<W, F> {
     #[inline(always)]
     pub(crate) fn new() -> Self {
         Self {
@@ -160,18 +160,23 @@ pub(crate) trait LanePlant<const W: usize, const M: usize> {
     /// for every chunk whose [`LanePlant::same_time_terms`] says they agree.
     type Tt: Copy;
     /// The time terms at `t`, with the scalar path's operations.
-    fn time_terms(&self, k: &K<W>, t: f64) -> Self::Tt;
+    fn time_terms<const F: bool>(&self, k: &K<W, F>, t: f64) -> Self::Tt;
     /// `self` and `o` give the same time terms at every t (same parameters, bit for bit).
     fn same_time_terms(&self, o: &Self) -> bool;
     /// `a(t, z) = A* z + B* f(t, z)` of the nominal model (`RegularFormModel::drift`).
-    fn nominal_drift(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; M])
-        -> (L<W>, [L<W>; M]);
+    fn nominal_drift<const F: bool>(
+        &self,
+        k: &K<W, F>,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; M],
+    ) -> (L<W>, [L<W>; M]);
     /// The truth plant's drift; `nominal` is the nominal drift at the same (t, z) (reused
     /// when the truth parameters equal the nominal ones in every lane: same inputs, same
     /// operations, same bits).
-    fn truth_drift(
+    fn truth_drift<const F: bool>(
         &self,
-        k: &K<W>,
+        k: &K<W, F>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; M],
@@ -182,14 +187,20 @@ pub(crate) trait LanePlant<const W: usize, const M: usize> {
     /// [`LanePlant::Pre`] at (t, z): evaluated before the controller, so that the processor
     /// works on it while the controller's chain of square roots and divisions is in flight
     /// (independent operations in another order: the same bits).
-    fn dist_pre(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; M]) -> Self::Pre;
+    fn dist_pre<const F: bool>(
+        &self,
+        k: &K<W, F>,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; M],
+    ) -> Self::Pre;
     /// `d(t, z, u, s)` from `pre` ([`LanePlant::dist_pre`] at the same (t, z)); `ns = ‖s‖` as
     /// the law computed it (the disturbance's `‖s‖` is the same number:
     /// `smc_plant::disturbance::surface_norm_pow` and the law's `fast_norm` take the square
     /// root of the same sum of squares, or the same max-scaled `smc_core::norm`).
-    fn disturbance(
+    fn disturbance<const F: bool>(
         &self,
-        k: &K<W>,
+        k: &K<W, F>,
         pre: &Self::Pre,
         z1: L<W>,
         z2: &[L<W>; M],
@@ -246,7 +257,7 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
     /// select on an all-set mask is its first operand: the same bits).
     #[inline(always)]
     #[allow(clippy::type_complexity)]
-    fn surface<const FAST: bool>(
+    fn surface<const FAST: bool, const F: bool>(
         &self,
         mut s: [L<W>; M],
         mut sd: [L<W>; M],
@@ -262,22 +273,23 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
             some.and(c.ne(zero))
         };
         for i in 0..M {
-            s[i] = add.select(s[i] + c * self.lam[i], s[i]);
+            s[i] = add.select(c.mad::<F>(self.lam[i], s[i]), s[i]);
         }
         // the rate through ∂ψ/∂z1 (exact or paper form)
         let w = if self.paper_form {
             (self.alpha * f) * a1
         } else if FAST {
-            let proj = zero + unit * a1;
-            f * (a1 + (self.alpha_m1 * unit) * proj)
+            // (0 + x = x but for the sign of a zero, which Fast does not keep)
+            let proj = if F { unit * a1 } else { zero + unit * a1 };
+            f * (self.alpha_m1 * unit).mad::<F>(proj, a1)
         } else {
             let proj = some.select(zero + unit * a1, zero);
             let uj = some.select(unit, zero);
-            f * (a1 + (self.alpha_m1 * uj) * proj)
+            f * (self.alpha_m1 * uj).mad::<F>(proj, a1)
         };
         let addw = w.ne(zero);
         for i in 0..M {
-            sd[i] = addw.select(sd[i] + w * self.lam[i], sd[i]);
+            sd[i] = addw.select(w.mad::<F>(self.lam[i], sd[i]), sd[i]);
         }
         (s, sd)
     }
@@ -285,10 +297,10 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
     /// `SlidingModeController::compute_into` with `NonlinearSurface::value_and_rate_body`
     /// (n − m = 1) and `PaperAsta::eval`; `lin0` is the group's column 0 of the linear terms.
     #[inline(always)]
-    pub fn eval<P: LanePlant<W, M>>(
+    pub fn eval<P: LanePlant<W, M>, const F: bool>(
         &self,
         lin0: &[L<W>; M],
-        k: &K<W>,
+        k: &K<W, F>,
         p: &P,
         tt: &P::Tt,
         y: &Y<W, M>,
@@ -307,6 +319,12 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         let mut s = [zero; M];
         let mut sd = [zero; M];
         for i in 0..M {
+            if F {
+                // Fast leaves out the products by the identity block's ones and zeros
+                s[i] = lin0[i].mad::<F>(z1, z2[i]);
+                sd[i] = lin0[i].mad::<F>(a1, a2[i]);
+                continue;
+            }
             let mut a = lin0[i] * z1;
             let mut b = lin0[i] * a1;
             for j in 0..M {
@@ -322,7 +340,7 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
         let (s, sd) = if (r * big).ge(one).all() && r.le(big).all() {
             let ra = pa;
             let f = r.gt(self.eps).select(ra * inv, self.eps_factor);
-            self.surface::<true>(s, sd, a1, (Mask([!0; W]), ra, z1 * inv, f))
+            self.surface::<true, F>(s, sd, a1, (Mask([!0; W]), ra, z1 * inv, f))
         } else {
             let fast = (r * big).ge(one).and(r.le(big));
             let some = r.gt(zero);
@@ -335,14 +353,14 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
             let f = some
                 .and(nr.gt(self.eps))
                 .select(fast.select(ra * inv, ra / nr), self.eps_factor);
-            self.surface::<false>(s, sd, a1, (some, ra, unit, f))
+            self.surface::<false, F>(s, sd, a1, (some, ra, unit, f))
         };
         // PaperAsta::eval with unit_vector_sta_kernel
         let kappa = y.kp;
-        let g = self.k1 + self.qbn * kappa;
+        let g = self.qbn.mad::<F>(kappa, self.k1);
         let mut ss = zero;
         for i in 0..M {
-            ss = ss + s[i] * s[i];
+            ss = s[i].mad::<F>(s[i], ss);
         }
         let ns = if ss.finite().all() && (ss * big).ge(one).all() {
             ss.sqrt()
@@ -377,7 +395,7 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
             // no lane has s = 0 (the common case): every select above takes its second operand
             for i in 0..M {
                 let si = s[i];
-                rr[i] = (g * (si * inv_rs) + k3 * si) - y.sg[i];
+                rr[i] = g.mad::<F>(si * inv_rs, k3 * si) - y.sg[i];
                 dsg[i] = mk2 * (si / ns);
             }
             rs
@@ -433,10 +451,10 @@ impl<const W: usize, const M: usize> Ctl<W, M> {
     /// (a grid sample at this (t, y) is theirs).
     #[inline(always)]
     #[allow(clippy::type_complexity)]
-    pub fn rhs<P: LanePlant<W, M>>(
+    pub fn rhs<P: LanePlant<W, M>, const F: bool>(
         &self,
         lin0: &[L<W>; M],
-        k: &K<W>,
+        k: &K<W, F>,
         p: &P,
         tt: &P::Tt,
         y: &Y<W, M>,
@@ -523,11 +541,22 @@ pub(crate) struct LorenzLanes<const W: usize> {
 /// `add_a_z` of `RegularFormModel::drift` for the Lorenz A* and f = [−z1 z3, z1 z2];
 /// `p = [a, −a, b, −c]`.
 #[inline(always)]
-fn lorenz_drift<const W: usize>(k: &K<W>, p: &[L<W>; 4], z: [L<W>; 3]) -> (L<W>, [L<W>; 2]) {
+fn lorenz_drift<const W: usize, const F: bool>(
+    k: &K<W, F>,
+    p: &[L<W>; 4],
+    z: [L<W>; 3],
+) -> (L<W>, [L<W>; 2]) {
     let zero = L::splat(0.0);
     let [a, na, b, nc] = *p;
     let f0 = -z[0] * z[2];
     let f1 = z[0] * z[1];
+    if F {
+        // Fast leaves out the products by A*'s structural zeros and −1
+        let o0 = a.mad::<F>(z[1], na * z[0]);
+        let o1 = b.mad::<F>(z[0], f0) - z[1];
+        let o2 = nc.mad::<F>(z[2], f1);
+        return (o0, [o1, o2]);
+    }
     let o0 = ((zero + na * z[0]) + a * z[1]) + zero * z[2];
     let o1 = ((f0 + b * z[0]) + k.m_one * z[1]) + zero * z[2];
     let o2 = ((f1 + zero * z[0]) + zero * z[1]) + nc * z[2];
@@ -538,7 +567,7 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
     /// `(sin 2t', t'/6)` of φ with t' = k t (zeros without uncertainty).
     type Tt = (L<W>, L<W>);
     #[inline(always)]
-    fn time_terms(&self, k: &K<W>, t: f64) -> (L<W>, L<W>) {
+    fn time_terms<const F: bool>(&self, k: &K<W, F>, t: f64) -> (L<W>, L<W>) {
         if self.unc.is_none() {
             return (L::splat(0.0), L::splat(0.0));
         }
@@ -567,9 +596,9 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
         }
     }
     #[inline(always)]
-    fn nominal_drift(
+    fn nominal_drift<const F: bool>(
         &self,
-        k: &K<W>,
+        k: &K<W, F>,
         _tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 2],
@@ -577,9 +606,9 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
         lorenz_drift(k, &self.nom_l, [z1, z2[0], z2[1]])
     }
     #[inline(always)]
-    fn truth_drift(
+    fn truth_drift<const F: bool>(
         &self,
-        k: &K<W>,
+        k: &K<W, F>,
         _tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 2],
@@ -594,21 +623,34 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
     /// φ(t', z) with t' = k t (zeros without uncertainty).
     type Pre = [L<W>; 2];
     #[inline(always)]
-    fn dist_pre(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 2]) -> [L<W>; 2] {
+    fn dist_pre<const F: bool>(
+        &self,
+        k: &K<W, F>,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; 2],
+    ) -> [L<W>; 2] {
         if self.unc.is_none() {
             return [L::splat(0.0); 2];
         }
         let (s2t, t6) = *tt;
         let (x1, x2, x3) = (z1, z2[0], z2[1]);
         let half = k.half * x1 * x1;
+        let cos = lane_cos(k, x1, self.poly);
+        if F {
+            let phi0 = k.c02.mad::<F>(x2, s2t.mad::<F>(x1, half));
+            let phi0 = s2t.mad::<F>(s2t, (phi0 + x3) + t6);
+            let phi1 = (k.half * x2).mad::<F>(x3, k.c03.mad::<F>(cos, half));
+            return [phi0, phi1];
+        }
         let phi0 = half + s2t * x1 + k.c02 * x2 + x3 + t6 + s2t * s2t;
-        let phi1 = half + k.c03 * lane_cos(k, x1, self.poly) + k.half * x2 * x3;
+        let phi1 = half + k.c03 * cos + k.half * x2 * x3;
         [phi0, phi1]
     }
     #[inline(always)]
-    fn disturbance(
+    fn disturbance<const F: bool>(
         &self,
-        k: &K<W>,
+        k: &K<W, F>,
         pre: &[L<W>; 2],
         _z1: L<W>,
         _z2: &[L<W>; 2],
@@ -629,8 +671,8 @@ impl<const W: usize> LanePlant<W, 2> for LorenzLanes<W> {
         let [phi0, phi1] = *pre;
         let sk = *scale * kp;
         [
-            sk * phi0 + g[0][0] * u[0] + g[0][1] * u[1],
-            sk * phi1 + g[1][0] * u[0] + g[1][1] * u[1],
+            g[0][1].mad::<F>(u[1], g[0][0].mad::<F>(u[0], sk * phi0)),
+            g[1][1].mad::<F>(u[1], g[1][0].mad::<F>(u[0], sk * phi1)),
         ]
     }
 }
@@ -654,9 +696,9 @@ pub(crate) struct DuffingLanes<const W: usize> {
 
 /// Per-lane `sin` by libm or, with `poly`, by the vectorised polynomial.
 #[inline(always)]
-fn lane_sin<const W: usize>(k: &K<W>, x: L<W>, poly: bool) -> L<W> {
+fn lane_sin<const W: usize, const F: bool>(k: &K<W, F>, x: L<W>, poly: bool) -> L<W> {
     if poly {
-        x.sin_cos_poly_with(false, &k.poly)
+        x.sin_cos_poly_with::<F>(false, &k.poly)
     } else {
         x.map(f64::sin)
     }
@@ -664,9 +706,9 @@ fn lane_sin<const W: usize>(k: &K<W>, x: L<W>, poly: bool) -> L<W> {
 
 /// Per-lane `cos` by libm or, with `poly`, by the vectorised polynomial.
 #[inline(always)]
-fn lane_cos<const W: usize>(k: &K<W>, x: L<W>, poly: bool) -> L<W> {
+fn lane_cos<const W: usize, const F: bool>(k: &K<W, F>, x: L<W>, poly: bool) -> L<W> {
     if poly {
-        x.sin_cos_poly_with(true, &k.poly)
+        x.sin_cos_poly_with::<F>(true, &k.poly)
     } else {
         x.map(f64::cos)
     }
@@ -674,8 +716,8 @@ fn lane_cos<const W: usize>(k: &K<W>, x: L<W>, poly: bool) -> L<W> {
 
 /// `RegularFormModel::drift` for the Duffing A* and f = −z1³ + l cos(ω t) (`lcos` = l cos ωt).
 #[inline(always)]
-fn duffing_drift<const W: usize>(
-    k: &K<W>,
+fn duffing_drift<const W: usize, const F: bool>(
+    k: &K<W, F>,
     c1: L<W>,
     c2: L<W>,
     lcos: L<W>,
@@ -683,6 +725,12 @@ fn duffing_drift<const W: usize>(
     z2: L<W>,
 ) -> (L<W>, [L<W>; 1]) {
     let zero = L::splat(0.0);
+    if F {
+        // Fast leaves out the products by A*'s structural zero and one
+        let f = (-(z1 * z1)).mad::<F>(z1, lcos);
+        let o1 = (-c2).mad::<F>(z2, (-c1).mad::<F>(z1, f));
+        return (z2, [o1]);
+    }
     let f = -(z1 * z1 * z1) + lcos;
     let o0 = (zero + zero * z1) + k.one * z2;
     let o1 = (f + (-c1) * z1) + (-c2) * z2;
@@ -693,7 +741,7 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
     /// `(l cos ωt` of the nominal model, `cos ωt` of the truth plant, `cos(ν k t)` of d).
     type Tt = (L<W>, L<W>, L<W>);
     #[inline(always)]
-    fn time_terms(&self, k: &K<W>, t: f64) -> Self::Tt {
+    fn time_terms<const F: bool>(&self, k: &K<W, F>, t: f64) -> Self::Tt {
         let zero = L::splat(0.0);
         let [_, _, l, om] = self.nom;
         let lcos = L::splat(l * (om * t).cos());
@@ -737,9 +785,9 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         truth && dist
     }
     #[inline(always)]
-    fn nominal_drift(
+    fn nominal_drift<const F: bool>(
         &self,
-        k: &K<W>,
+        k: &K<W, F>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 1],
@@ -748,9 +796,9 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
         duffing_drift(k, L::splat(c1), L::splat(c2), tt.0, z1, z2[0])
     }
     #[inline(always)]
-    fn truth_drift(
+    fn truth_drift<const F: bool>(
         &self,
-        k: &K<W>,
+        k: &K<W, F>,
         tt: &Self::Tt,
         z1: L<W>,
         z2: &[L<W>; 1],
@@ -765,17 +813,24 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
     /// `A cos(ν t') + k_s sin z1 + k_p z1 z2` (zero without uncertainty).
     type Pre = L<W>;
     #[inline(always)]
-    fn dist_pre(&self, k: &K<W>, tt: &Self::Tt, z1: L<W>, z2: &[L<W>; 1]) -> L<W> {
+    fn dist_pre<const F: bool>(
+        &self,
+        k: &K<W, F>,
+        tt: &Self::Tt,
+        z1: L<W>,
+        z2: &[L<W>; 1],
+    ) -> L<W> {
         let Some((amp, _, ks, kp, _)) = &self.unc else {
             return L::splat(0.0);
         };
         let cos = tt.2;
-        *amp * cos + *ks * lane_sin(k, z1, self.poly) + *kp * z1 * z2[0]
+        let sin = lane_sin(k, z1, self.poly);
+        (*kp * z1).mad::<F>(z2[0], ks.mad::<F>(sin, *amp * cos))
     }
     #[inline(always)]
-    fn disturbance(
+    fn disturbance<const F: bool>(
         &self,
-        _k: &K<W>,
+        _k: &K<W, F>,
         pre: &L<W>,
         _z1: L<W>,
         _z2: &[L<W>; 1],
@@ -786,7 +841,7 @@ impl<const W: usize> LanePlant<W, 1> for DuffingLanes<W> {
             return [L::splat(0.0)];
         };
         // ((A cos + k_s sin z1) + k_p z1 z2) + g u: the scalar sum's left-to-right order
-        [*pre + *g * u[0]]
+        [g.mad::<F>(u[0], *pre)]
     }
 }
 

@@ -25,6 +25,12 @@ pub struct PolyK<const W: usize> {
     c: [L<W>; 6],
     half: L<W>,
     one: L<W>,
+    /// 1/π (the fused evaluation's reduction by π).
+    inv_pi: L<W>,
+    /// The fused evaluation's single sine polynomial on [−π/2, π/2]: sin r ≈ r + r³ P(r²),
+    /// P's coefficients from z⁰ up (Remez, minimax relative error 2.8e-19:
+    /// `tests/reference/sin_minimax.py`).
+    t: [L<W>; 8],
 }
 
 impl<const W: usize> Default for PolyK<W> {
@@ -66,6 +72,17 @@ impl<const W: usize> PolyK<W> {
             ],
             half: sp(0.5),
             one: sp(1.0),
+            inv_pi: sp(core::f64::consts::FRAC_1_PI),
+            t: [
+                sp(-0.16666666666666666),
+                sp(0.008333333333333194),
+                sp(-0.00019841269841209218),
+                sp(2.755731921113729e-06),
+                sp(-2.5052106872803646e-08),
+                sp(1.605893970596475e-10),
+                sp(-7.642991491042833e-13),
+                sp(2.7211749805385572e-15),
+            ],
         }
     }
 }
@@ -135,6 +152,21 @@ impl<const W: usize> L<W> {
         }
         L(r)
     }
+    /// `c + self · b` per lane: with `F` one fused multiply–add (`f64::mul_add`, rounded
+    /// once; callers instantiate `F = true` only where the instruction set has it, see
+    /// `crate::LaneMath::Fast`), else the product rounded, then the sum.
+    #[inline(always)]
+    pub fn mad<const F: bool>(self, b: L<W>, c: L<W>) -> Self {
+        let mut r = [0.0; W];
+        for i in 0..W {
+            r[i] = if F {
+                self.0[i].mul_add(b.0[i], c.0[i])
+            } else {
+                c.0[i] + self.0[i] * b.0[i]
+            };
+        }
+        L(r)
+    }
     /// Lane-wise `|x|`.
     #[inline(always)]
     pub fn abs(self) -> Self {
@@ -165,12 +197,22 @@ impl<const W: usize> L<W> {
     /// Lane-wise `sin x` by the polynomial of [`L::sin_cos_poly_with`] (the tests' entry).
     #[cfg(test)]
     pub fn sin_poly(self) -> Self {
-        self.sin_cos_poly_with(false, &PolyK::new())
+        self.sin_cos_poly_with::<false>(false, &PolyK::new())
+    }
+    /// [`L::sin_poly`] with fused multiply–adds (the tests' entry).
+    #[cfg(test)]
+    pub fn sin_poly_fused(self) -> Self {
+        self.sin_cos_poly_with::<true>(false, &PolyK::new())
+    }
+    /// [`L::cos_poly`] with fused multiply–adds (the tests' entry).
+    #[cfg(test)]
+    pub fn cos_poly_fused(self) -> Self {
+        self.sin_cos_poly_with::<true>(true, &PolyK::new())
     }
     /// Lane-wise `cos x` by the polynomial of [`L::sin_cos_poly_with`] (the tests' entry).
     #[cfg(test)]
     pub fn cos_poly(self) -> Self {
-        self.sin_cos_poly_with(true, &PolyK::new())
+        self.sin_cos_poly_with::<false>(true, &PolyK::new())
     }
     /// `sin x` (or `cos x` with `cos`) per lane without a libm call: the argument is reduced
     /// to `r ∈ [−π/4, π/4]` with `x = jπ/2 + r` by a Cody–Waite split of π/2 into three parts
@@ -184,12 +226,19 @@ impl<const W: usize> L<W> {
     /// Accuracy against libm, measured in this crate's tests: ≤ 2 ulp on random arguments up to
     /// 1e5 and next to multiples of π/2 (the reduced argument is rounded to one double, where
     /// fdlibm carries a second one).
-    /// No operation is fused, so the bits are the same on every instruction set.
+    /// Without `F` no operation is fused, so the bits are the same on every instruction set.
+    /// With `F` (fused multiply–adds, `LaneMath::Fast`) one polynomial instead of two: the
+    /// argument is reduced by π to `r ∈ [−π/2, π/2]`, `x = qπ/2 + r` with q even for sin and
+    /// odd for cos (q = 2j or 2j + 1, `j = rint(x/π)` or `rint(x/π − ½)`), the same parts of
+    /// π/2 subtracted by fused multiply–adds, so that `sin x = ±sin r` (the sign from j's
+    /// parity) with one minimax polynomial of degree 17 for sin on [−π/2, π/2] (`PolyK::t`),
+    /// evaluated by fused multiply–adds (one rounding per step and at the end: within 2 ulp
+    /// of libm in the same tests); also the same bits on every instruction set, other ones.
     /// The constants are read from `k` (the engine keeps one per block in memory, so that each
     /// is an operand loaded by the arithmetic instruction itself rather than broadcast into a
     /// register first; the same numbers, so the same bits).
     #[inline(always)]
-    pub fn sin_cos_poly_with(self, cos: bool, k: &PolyK<W>) -> Self {
+    pub fn sin_cos_poly_with<const F: bool>(self, cos: bool, k: &PolyK<W>) -> Self {
         let mut out = [0.0; W];
         let mut wide = 0u64;
         for i in 0..W {
@@ -198,24 +247,62 @@ impl<const W: usize> L<W> {
             let big = !(x.abs() <= k.range.0[i]);
             wide |= big as u64;
             let x = if big { 0.0 } else { x };
-            let shifted = x * k.two_over_pi.0[i] + k.shift.0[i];
+            if F {
+                let t0 = if cos {
+                    x.mul_add(k.inv_pi.0[i], -k.half.0[i])
+                } else {
+                    x * k.inv_pi.0[i]
+                };
+                let shifted = t0 + k.shift.0[i];
+                let qb = shifted.to_bits();
+                let j = shifted - k.shift.0[i];
+                // q = 2j (sin) or 2j + 1 (cos), exact
+                let q = if cos { (j + j) + k.one.0[i] } else { j + j };
+                let r = (-q).mul_add(k.p[0].0[i], x);
+                let r = (-q).mul_add(k.p[1].0[i], r);
+                let r = (-q).mul_add(k.p[2].0[i], r);
+                let r = (-q).mul_add(k.p[3].0[i], r);
+                let z = r * r;
+                let t = &k.t;
+                let mut p = t[7].0[i];
+                for c in t[..7].iter().rev() {
+                    p = z.mul_add(p, c.0[i]);
+                }
+                let sin_r = (z * r).mul_add(p, r);
+                // sin x = (−1)^j sin r; cos x = (−1)^(j+1) sin r (j's parity: shifted's last bit)
+                let flip = (qb.wrapping_add(cos as u64) & 1) << 63;
+                out[i] = f64::from_bits(sin_r.to_bits() ^ flip);
+                continue;
+            }
+            // c + a·b, fused with F
+            let mad = |a: f64, b: f64, c: f64| if F { a.mul_add(b, c) } else { c + a * b };
+            let shifted = mad(x, k.two_over_pi.0[i], k.shift.0[i]);
             let q = shifted.to_bits();
             let j = shifted - k.shift.0[i];
-            let r = (((x - j * k.p[0].0[i]) - j * k.p[1].0[i]) - j * k.p[2].0[i]) - j * k.p[3].0[i];
+            let r = if F {
+                let r = (-j).mul_add(k.p[0].0[i], x);
+                let r = (-j).mul_add(k.p[1].0[i], r);
+                let r = (-j).mul_add(k.p[2].0[i], r);
+                (-j).mul_add(k.p[3].0[i], r)
+            } else {
+                (((x - j * k.p[0].0[i]) - j * k.p[1].0[i]) - j * k.p[2].0[i]) - j * k.p[3].0[i]
+            };
             let z = r * r;
             let s = &k.s;
-            let sin = r
-                + (z * r)
-                    * (s[0].0[i]
-                        + z * (s[1].0[i]
-                            + z * (s[2].0[i] + z * (s[3].0[i] + z * (s[4].0[i] + z * s[5].0[i])))));
+            let ps = mad(z, s[5].0[i], s[4].0[i]);
+            let ps = mad(z, ps, s[3].0[i]);
+            let ps = mad(z, ps, s[2].0[i]);
+            let ps = mad(z, ps, s[1].0[i]);
+            let ps = mad(z, ps, s[0].0[i]);
+            let sin = mad(z * r, ps, r);
             let w4 = z * z;
             let c = &k.c;
-            let rc = z * (c[0].0[i] + z * (c[1].0[i] + z * c[2].0[i]))
-                + (w4 * w4) * (c[3].0[i] + z * (c[4].0[i] + z * c[5].0[i]));
+            let lo = mad(z, mad(z, c[2].0[i], c[1].0[i]), c[0].0[i]);
+            let hi = mad(z, mad(z, c[5].0[i], c[4].0[i]), c[3].0[i]);
+            let rc = mad(w4 * w4, hi, z * lo);
             let hz = k.half.0[i] * z;
             let one_hz = k.one.0[i] - hz;
-            let cosr = one_hz + (((k.one.0[i] - one_hz) - hz) + z * rc);
+            let cosr = one_hz + mad(z, rc, (k.one.0[i] - one_hz) - hz);
             // sin x = sin r, cos r, −sin r, −cos r for k = j mod 4 = 0..3, and
             // cos x = sin(x + π/2): the same table one quadrant on
             let kq = if cos { q.wrapping_add(1) } else { q };
@@ -324,12 +411,17 @@ mod tests {
         key(a).abs_diff(key(b))
     }
 
-    /// Largest ulp distance of the polynomial sin and cos from libm over `xs`, four lanes at a time.
-    fn worst(xs: &[f64]) -> (u64, u64) {
+    /// Largest ulp distance of the polynomial sin and cos (with fused multiply–adds if
+    /// `fused`) from libm over `xs`, four lanes at a time.
+    fn worst(xs: &[f64], fused: bool) -> (u64, u64) {
         let (mut ws, mut wc) = (0, 0);
         for c in xs.chunks_exact(4) {
             let l = L([c[0], c[1], c[2], c[3]]);
-            let (s, co) = (l.sin_poly(), l.cos_poly());
+            let (s, co) = if fused {
+                (l.sin_poly_fused(), l.cos_poly_fused())
+            } else {
+                (l.sin_poly(), l.cos_poly())
+            };
             for i in 0..4 {
                 ws = ws.max(ulps(s.0[i], c[i].sin()));
                 wc = wc.max(ulps(co.0[i], c[i].cos()));
@@ -362,11 +454,14 @@ mod tests {
             (-1e3, 1e3, 3),
             (-1e5, 1e5, 4),
         ] {
-            let (ws, wc) = worst(&uniform(200_000, lo, hi, seed));
-            assert!(
-                ws <= 2 && wc <= 2,
-                "[{lo}, {hi}]: sin {ws} ulp, cos {wc} ulp"
-            );
+            let xs = uniform(200_000, lo, hi, seed);
+            for fused in [false, true] {
+                let (ws, wc) = worst(&xs, fused);
+                assert!(
+                    ws <= 2 && wc <= 2,
+                    "[{lo}, {hi}], fused {fused}: sin {ws} ulp, cos {wc} ulp"
+                );
+            }
         }
     }
 
@@ -382,14 +477,27 @@ mod tests {
             }
         }
         xs.truncate(xs.len() / 4 * 4);
-        let (ws, wc) = worst(&xs);
-        println!("next to j·π/2, j < 4000: sin {ws} ulp, cos {wc} ulp");
-        assert!(ws <= 2 && wc <= 2, "sin {ws} ulp, cos {wc} ulp");
+        for fused in [false, true] {
+            let (ws, wc) = worst(&xs, fused);
+            println!("next to j·π/2, j < 4000, fused {fused}: sin {ws} ulp, cos {wc} ulp");
+            assert!(
+                ws <= 2 && wc <= 2,
+                "fused {fused}: sin {ws} ulp, cos {wc} ulp"
+            );
+        }
+        // the fused evaluation is a different one (else the fused tests would test nothing)
+        let some = uniform(4000, -10.0, 10.0, 9);
+        assert!(some.chunks_exact(4).any(|c| {
+            let l = L([c[0], c[1], c[2], c[3]]);
+            l.sin_poly().0 != l.sin_poly_fused().0 || l.cos_poly().0 != l.cos_poly_fused().0
+        }));
         // exact values, subnormals, and the libm fallback for huge or non-finite lanes
         let l = L([0.0, 1e-300, 5e-324, 2e5]);
         assert_eq!(l.cos_poly().0[..3], [1.0, 1.0, 1.0]);
         assert_eq!(l.sin_poly().0[1..3], [1e-300, 5e-324]);
         assert_eq!(l.sin_poly().0[3], 2e5f64.sin());
+        assert_eq!(l.cos_poly_fused().0[..3], [1.0, 1.0, 1.0]);
+        assert_eq!(l.sin_poly_fused().0[1..3], [1e-300, 5e-324]);
         let l = L([1e300, f64::INFINITY, f64::NAN, -7e5]);
         let (s, c) = (l.sin_poly(), l.cos_poly());
         assert_eq!(s.0[0], 1e300f64.sin());

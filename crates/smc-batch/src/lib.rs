@@ -24,7 +24,11 @@
 //! the rare branches (a norm outside the range of the plain sum of squares) evaluated per lane
 //! by the library's own scalar function. No operation is fused (Rust never contracts `a·b + c`
 //! into an FMA), so the metrics of every lane are bit-identical to a scalar run of the same
-//! trajectory (tested against `smc-scenario`'s sweep rows).
+//! trajectory (tested against `smc-scenario`'s sweep rows). That is the default,
+//! [`LaneMath::Libm`]; the opt-in [`LaneMath::Polynomial`] and [`LaneMath::Fast`] (a vectorised
+//! sin/cos, and with Fast fused multiply–adds and no products by A*'s structural zeros) trade
+//! the scalar bits for speed, each with bits of its own that are the same on every host and
+//! width (tested: their metrics move no more than a one-ulp change of z(0) moves them, ×10).
 //!
 //! # Failing lanes
 //! A lane whose RK4 stage `k1` or new state is non-finite, whose control at an output sample is
@@ -43,7 +47,7 @@ mod kernel;
 mod lane;
 mod metrics;
 
-pub use engine::{lane_width, run, run_with, run_with_width};
+pub use engine::{hardware_fma, lane_width, run, run_with, run_with_width};
 
 use smc_control::{AdaptationSafeguards, PaperAstaGains};
 use smc_plant::systems::{duffing, lorenz};
@@ -65,6 +69,18 @@ pub enum LaneMath {
     /// so trajectories agree with the scalar path only to the closed loop's sensitivity to
     /// ulp-level perturbations (docs/performance.md, "Trajectories in lanes").
     Polynomial,
+    /// The fastest: every product that a sum adds, `c + a·b`, fused into one correctly
+    /// rounded multiply–add (the RK4 combinations, the drift, the surface, the law, the
+    /// uncertainty; the metrics' norms stay unfused); the products by the structural zeros
+    /// and ones of A* and of the surface's identity block left out (they change at most the
+    /// sign of a zero); `sin`/`cos` by one polynomial on [−π/2, π/2] after a reduction by π
+    /// (within 2 ulp of libm, see `L::sin_cos_poly_with`). `fma` is correctly rounded, so the
+    /// bits are the same on every host and at widths 4 and 8 (the only ones it runs at), but
+    /// they are neither the scalar path's nor [`LaneMath::Polynomial`]'s. Needs a host with a
+    /// hardware multiply–add (x86-64 with AVX2 and FMA, every aarch64; [`crate::hardware_fma`]);
+    /// elsewhere [`crate::run_with`] refuses it ([`BatchError::Unsupported`]) rather than
+    /// emulate each one in software.
+    Fast,
 }
 
 /// The plant's scalar parameters (nominal or truth).

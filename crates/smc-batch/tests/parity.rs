@@ -421,8 +421,30 @@ fn unsupported_inputs_are_refused() {
     assert!(smc_batch::run(&d, &[t], &horizon(0.1, 1e6)).is_err());
     let t = lorenz_traj(&mut g, false);
     assert!(smc_batch::run(&d, std::slice::from_ref(&t), &horizon(-1.0, 1e6)).is_err());
-    assert!(smc_batch::run_with_width(&d, &[t], &horizon(0.1, 1e6), Some(3)).is_err());
+    assert!(
+        smc_batch::run_with_width(&d, std::slice::from_ref(&t), &horizon(0.1, 1e6), Some(3))
+            .is_err()
+    );
     assert!([4, 8].contains(&smc_batch::lane_width()));
+    // LaneMath::Fast: groups of 4 or 8 only, and only with a hardware multiply-add
+    for w in [Some(2), Some(16)] {
+        let r = smc_batch::run_with(
+            &d,
+            std::slice::from_ref(&t),
+            &horizon(0.1, 1e6),
+            w,
+            smc_batch::LaneMath::Fast,
+        );
+        assert!(r.is_err(), "width {w:?}");
+    }
+    let r = smc_batch::run_with(
+        &d,
+        &[t],
+        &horizon(0.1, 1e6),
+        None,
+        smc_batch::LaneMath::Fast,
+    );
+    assert_eq!(r.is_ok(), smc_batch::hardware_fma(), "{r:?}");
 }
 
 /// Relative difference, 0 for equal values (NaN-free inputs).
@@ -450,13 +472,28 @@ fn metric_differences(a: &Metrics, b: &Metrics) -> [f64; 5] {
     ]
 }
 
-/// `LaneMath::Polynomial` changes the per-lane `sin`/`cos` by at most 2 ulp: the runs are no
+/// `LaneMath::Polynomial` changes the per-lane `sin`/`cos` by at most 2 ulp, and
+/// `LaneMath::Fast` fuses the multiply–adds on top of that: the runs are no
 /// longer the scalar bits, and this states how far they move. The yardstick is the closed
 /// loop's own sensitivity: the same trajectories through the scalar-exact (libm) lanes with
-/// z(0) moved by one ulp. The polynomial must move every metric by no more than 10× what
-/// that one-ulp change of the initial state moves it (and the grid times not at all).
+/// z(0) moved by one ulp. Each mode must move every metric by no more than 10× what
+/// that one-ulp change of the initial state moves it (and the grid times not at all); Fast
+/// gives the same bits in groups of 4 and of 8. (Fast is skipped, with a message, on a host
+/// without a hardware multiply–add.)
 #[test]
 fn polynomial_sin_cos_move_the_metrics_no_more_than_an_ulp_of_z0() {
+    let mut modes = vec![smc_batch::LaneMath::Polynomial];
+    if smc_batch::hardware_fma() {
+        modes.push(smc_batch::LaneMath::Fast);
+    } else {
+        println!("LaneMath::Fast skipped: this host has no hardware fused multiply-add");
+    }
+    for mode in modes {
+        mode_moves_the_metrics_no_more_than_an_ulp_of_z0(mode);
+    }
+}
+
+fn mode_moves_the_metrics_no_more_than_an_ulp_of_z0(mode: smc_batch::LaneMath) {
     let cases: Vec<(&str, Design, Vec<Trajectory>, Horizon)> = vec![
         {
             let mut g = Lcg(11);
@@ -476,8 +513,27 @@ fn polynomial_sin_cos_move_the_metrics_no_more_than_an_ulp_of_z0() {
     ];
     let mut changed = false;
     for (name, d, trajs, hz) in &cases {
-        let poly =
-            smc_batch::run_with(d, trajs, hz, None, smc_batch::LaneMath::Polynomial).unwrap();
+        let poly = smc_batch::run_with(d, trajs, hz, None, mode).unwrap();
+        if mode == smc_batch::LaneMath::Fast {
+            let w4 = smc_batch::run_with(d, trajs, hz, Some(4), mode).unwrap();
+            let w8 = smc_batch::run_with(d, trajs, hz, Some(8), mode).unwrap();
+            // every figure but the wall time, as bits (Debug of f64 tells every double apart)
+            let key = |r: &LaneResult| {
+                format!(
+                    "{:?} {:?} {:?} {:?} {:?} {:?}",
+                    r.status,
+                    no_wall(&r.metrics),
+                    r.extra_convergence,
+                    r.t_reached,
+                    r.final_z,
+                    r.final_w
+                )
+            };
+            for ((a, b), c) in poly.iter().zip(&w4).zip(&w8) {
+                assert_eq!(key(a), key(b), "{name}: auto width vs 4");
+                assert_eq!(key(b), key(c), "{name}: 4 vs 8");
+            }
+        }
         let libm = smc_batch::run(d, trajs, hz).unwrap();
         let nudged: Vec<Trajectory> = trajs
             .iter()
@@ -511,12 +567,12 @@ fn polynomial_sin_cos_move_the_metrics_no_more_than_an_ulp_of_z0() {
             }
         }
         println!(
-            "{name}: worst relative change of [IAE, ITAE, energy, κ̂, max|u|]: polynomial sin/cos {worst_poly:?}, one ulp of z(0) {worst_ulp:?}"
+            "{name}: worst relative change of [IAE, ITAE, energy, κ̂, max|u|]: {mode:?} {worst_poly:?}, one ulp of z(0) {worst_ulp:?}"
         );
         for k in 0..5 {
             assert!(
                 worst_poly[k] <= 10.0 * worst_ulp[k].max(1e-15),
-                "{name}: metric {k}: polynomial {:e} vs one ulp of z(0) {:e}",
+                "{name}: metric {k}: {mode:?} {:e} vs one ulp of z(0) {:e}",
                 worst_poly[k],
                 worst_ulp[k]
             );
