@@ -108,22 +108,16 @@ pub fn run_with(
                 "group width {w} with LaneMath::Fast (4 or 8)"
             )));
         }
-        if !hardware_fma() {
-            return Err(BatchError::Unsupported(
-                "LaneMath::Fast on a host without a hardware fused multiply-add (use LaneMath::Polynomial)"
-                    .into(),
-            ));
-        }
     }
     let prep = Prepared::new(design, trajs, horizon, math)?;
     let job = Job { p: &prep, width };
     if math == LaneMath::Fast {
-        if let Some(r) = dispatch_fast(job) {
-            return Ok(r);
-        }
-        return Err(BatchError::Unsupported(
-            "LaneMath::Fast: no fused multiply-add instruction set".into(),
-        ));
+        return dispatch_fast(job).ok_or_else(|| {
+            BatchError::Unsupported(
+                "LaneMath::Fast on a host without a hardware fused multiply-add (use LaneMath::Polynomial)"
+                    .into(),
+            )
+        });
     }
     Ok(Arch::new().dispatch(job))
 }

@@ -225,7 +225,7 @@ impl<const W: usize> L<W> {
     /// `|x| > 1e5` or non-finite `x` are recomputed by libm afterwards (a rare per-lane branch).
     /// Accuracy against libm, measured in this crate's tests: ≤ 2 ulp on random arguments up to
     /// 1e5 and next to multiples of π/2 (the reduced argument is rounded to one double, where
-    /// fdlibm carries a second one).
+    /// fdlibm carries a second one). `sin(−0)` is +0 here (libm: −0).
     /// Without `F` no operation is fused, so the bits are the same on every instruction set.
     /// With `F` (fused multiply–adds, `LaneMath::Fast`) one polynomial instead of two: the
     /// argument is reduced by π to `r ∈ [−π/2, π/2]`, `x = qπ/2 + r` with q even for sin and
